@@ -1,0 +1,271 @@
+use glam::Vec3;
+use thiserror::Error;
+
+/// A joint hierarchy in its bind (rest) pose: world-space joint positions and a parent per joint.
+///
+/// Files may hold a forest (several root joints, e.g. a character plus a detached IK target); the
+/// type keeps it as read, so joint counts match the source and evaluation sees exactly the
+/// artist's joints (SPEC §2 treats an isolated root as a zero-length bone). Consumers that need a
+/// single tree (tokens, training) call [`Skeleton::with_single_root`], which attaches every extra
+/// root to the nearest joint of the largest tree.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Skeleton {
+    pub names: Vec<String>,
+    pub positions: Vec<Vec3>,
+    pub parents: Vec<Option<usize>>,
+}
+
+#[derive(Debug, Error, PartialEq)]
+pub enum SkeletonError {
+    #[error("the skeleton has no joints")]
+    Empty,
+    #[error("the skeleton has {names} names, {positions} positions and {parents} parents")]
+    LengthMismatch {
+        names: usize,
+        positions: usize,
+        parents: usize,
+    },
+    #[error("joint {joint} ({name}) has a non-finite position")]
+    NonFinitePosition { joint: usize, name: String },
+    #[error("joint {joint} ({name}) has parent {parent}, but there are {count} joints")]
+    ParentOutOfRange {
+        joint: usize,
+        name: String,
+        parent: usize,
+        count: usize,
+    },
+    #[error("joint {joint} ({name}) is its own ancestor: the hierarchy has a cycle")]
+    Cycle { joint: usize, name: String },
+}
+
+impl Skeleton {
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    pub fn validate(&self) -> Result<(), SkeletonError> {
+        let count = self.positions.len();
+        if self.names.len() != count || self.parents.len() != count {
+            return Err(SkeletonError::LengthMismatch {
+                names: self.names.len(),
+                positions: count,
+                parents: self.parents.len(),
+            });
+        }
+        if count == 0 {
+            return Err(SkeletonError::Empty);
+        }
+        for joint in 0..count {
+            let name = || self.names[joint].clone();
+            if !self.positions[joint].is_finite() {
+                return Err(SkeletonError::NonFinitePosition {
+                    joint,
+                    name: name(),
+                });
+            }
+            if let Some(parent) = self.parents[joint]
+                && parent >= count
+            {
+                return Err(SkeletonError::ParentOutOfRange {
+                    joint,
+                    name: name(),
+                    parent,
+                    count,
+                });
+            }
+        }
+        // Walking up from each joint must reach a root within `count` steps.
+        for joint in 0..count {
+            let mut current = joint;
+            for _ in 0..=count {
+                match self.parents[current] {
+                    None => break,
+                    Some(p) if p == joint => {
+                        return Err(SkeletonError::Cycle {
+                            joint,
+                            name: self.names[joint].clone(),
+                        });
+                    }
+                    Some(p) => current = p,
+                }
+            }
+            if self.parents[current].is_some() {
+                return Err(SkeletonError::Cycle {
+                    joint,
+                    name: self.names[joint].clone(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    pub fn roots(&self) -> Vec<usize> {
+        (0..self.len())
+            .filter(|&j| self.parents[j].is_none())
+            .collect()
+    }
+
+    pub fn children(&self) -> Vec<Vec<usize>> {
+        let mut children = vec![Vec::new(); self.len()];
+        for (j, p) in self.parents.iter().enumerate() {
+            if let Some(p) = *p {
+                children[p].push(j);
+            }
+        }
+        children
+    }
+
+    /// Number of joints on the longest root-to-leaf path (a lone root has depth 1). Requires a
+    /// valid skeleton.
+    pub fn depth(&self) -> usize {
+        (0..self.len())
+            .map(|j| self.ancestors(j).count() + 1)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Parents of `joint`, nearest first.
+    pub fn ancestors(&self, joint: usize) -> impl Iterator<Item = usize> + '_ {
+        std::iter::successors(self.parents[joint], |&j| self.parents[j])
+    }
+
+    /// The bones as `(parent, child)` joint index pairs.
+    pub fn bones(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.parents
+            .iter()
+            .enumerate()
+            .filter_map(|(c, p)| p.map(|p| (p, c)))
+    }
+
+    /// Joint indices ordered so every parent precedes its children (depth-first from each root in
+    /// index order). Requires a valid skeleton.
+    pub fn topological_order(&self) -> Vec<usize> {
+        let children = self.children();
+        let mut order = Vec::with_capacity(self.len());
+        let mut stack: Vec<usize> = self.roots().into_iter().rev().collect();
+        while let Some(j) = stack.pop() {
+            order.push(j);
+            stack.extend(children[j].iter().rev());
+        }
+        order
+    }
+
+    /// A copy with exactly one root: each extra root is re-parented to the closest joint of the
+    /// tree with the most joints (ties: the first root). Positions and names are unchanged.
+    pub fn with_single_root(&self) -> Skeleton {
+        let roots = self.roots();
+        let mut out = self.clone();
+        if roots.len() <= 1 {
+            return out;
+        }
+        let tree_of: Vec<usize> = (0..self.len())
+            .map(|j| self.ancestors(j).last().unwrap_or(j))
+            .collect();
+        let main = *roots
+            .iter()
+            .max_by_key(|&&r| {
+                (
+                    tree_of.iter().filter(|&&t| t == r).count(),
+                    std::cmp::Reverse(r),
+                )
+            })
+            .expect("roots is non-empty");
+        let main_joints: Vec<usize> = (0..self.len()).filter(|&j| tree_of[j] == main).collect();
+        for &r in roots.iter().filter(|&&r| r != main) {
+            let nearest = main_joints
+                .iter()
+                .copied()
+                .min_by(|&a, &b| {
+                    let da = self.positions[a].distance_squared(self.positions[r]);
+                    let db = self.positions[b].distance_squared(self.positions[r]);
+                    da.total_cmp(&db)
+                })
+                .expect("the main tree has its root");
+            out.parents[r] = Some(nearest);
+        }
+        out
+    }
+
+    /// Keeps the joints for which `keep` is true; a dropped joint's children move to its nearest
+    /// kept ancestor. Returns the new skeleton and, for each old joint, its new index if kept.
+    pub fn retain(&self, keep: &[bool]) -> (Skeleton, Vec<Option<usize>>) {
+        let mut new_index = vec![None; self.len()];
+        let mut out = Skeleton::default();
+        for j in 0..self.len() {
+            if keep[j] {
+                new_index[j] = Some(out.len());
+                out.names.push(self.names[j].clone());
+                out.positions.push(self.positions[j]);
+                out.parents.push(None);
+            }
+        }
+        for j in 0..self.len() {
+            if let Some(n) = new_index[j] {
+                out.parents[n] = self.ancestors(j).find_map(|a| new_index[a]);
+            }
+        }
+        (out, new_index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(parents: Vec<Option<usize>>) -> Skeleton {
+        let n = parents.len();
+        Skeleton {
+            names: (0..n).map(|i| format!("j{i}")).collect(),
+            positions: (0..n).map(|i| Vec3::new(i as f32, 0.0, 0.0)).collect(),
+            parents,
+        }
+    }
+
+    #[test]
+    fn detects_cycles_and_bad_parents() {
+        assert!(chain(vec![None, Some(0), Some(1)]).validate().is_ok());
+        assert!(matches!(
+            chain(vec![None, Some(2), Some(1)]).validate(),
+            Err(SkeletonError::Cycle { .. })
+        ));
+        assert!(matches!(
+            chain(vec![Some(0)]).validate(),
+            Err(SkeletonError::Cycle { .. })
+        ));
+        assert!(matches!(
+            chain(vec![None, Some(7)]).validate(),
+            Err(SkeletonError::ParentOutOfRange { parent: 7, .. })
+        ));
+        let mut s = chain(vec![None]);
+        s.positions[0].x = f32::NAN;
+        assert!(matches!(
+            s.validate(),
+            Err(SkeletonError::NonFinitePosition { .. })
+        ));
+    }
+
+    #[test]
+    fn depth_order_and_single_root() {
+        // Tree 0-1-2 plus a lone root 3 at x=3 (nearest joint of the main tree: 2).
+        let s = chain(vec![None, Some(0), Some(1), None]);
+        assert_eq!(s.depth(), 3);
+        assert_eq!(s.roots(), vec![0, 3]);
+        assert_eq!(s.topological_order(), vec![0, 1, 2, 3]);
+        let single = s.with_single_root();
+        assert_eq!(single.roots(), vec![0]);
+        assert_eq!(single.parents[3], Some(2));
+        single.validate().unwrap();
+    }
+
+    #[test]
+    fn retain_reparents_to_kept_ancestor() {
+        let s = chain(vec![None, Some(0), Some(1), Some(2)]);
+        let (kept, map) = s.retain(&[true, false, true, true]);
+        assert_eq!(kept.parents, vec![None, Some(0), Some(1)]);
+        assert_eq!(map, vec![Some(0), None, Some(1), Some(2)]);
+    }
+}

@@ -1,0 +1,98 @@
+//! Plain facts about a model, as `armo inspect` prints them.
+
+use serde::Serialize;
+
+use crate::{Model, UnionFind};
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Connected parts after welding vertices at identical positions (seams do not split parts).
+    pub components: usize,
+    pub bbox_min: [f32; 3],
+    pub bbox_max: [f32; 3],
+    pub joints: usize,
+    pub roots: Vec<String>,
+    pub depth: usize,
+    pub max_influences: usize,
+    pub unweighted_vertices: usize,
+    /// Joints that no vertex depends on (helpers, IK targets, end sites).
+    pub non_influencing_joints: usize,
+    pub warnings: Vec<String>,
+}
+
+pub fn summarize(model: &Model) -> Summary {
+    let mesh = &model.mesh;
+    let (lo, hi) = mesh.bounds().unwrap_or_default();
+    let mut warnings = Vec::new();
+    let (joints, roots, depth, max_influences, unweighted, non_influencing) = match &model.rig {
+        None => (0, Vec::new(), 0, 0, 0, 0),
+        Some(rig) => {
+            let s = &rig.skeleton;
+            let roots: Vec<String> = s.roots().iter().map(|&r| s.names[r].clone()).collect();
+            let unused = rig
+                .skin
+                .joints_used(s.len())
+                .iter()
+                .filter(|u| !**u)
+                .count();
+            let unweighted = rig.skin.unweighted_count();
+            if roots.len() > 1 {
+                warnings.push(format!(
+                    "{} root joints (a forest, not one tree)",
+                    roots.len()
+                ));
+            }
+            if unweighted > 0 {
+                warnings.push(format!("{unweighted} vertices have no skin weight"));
+            }
+            if unused > 0 {
+                warnings.push(format!("{unused} joints influence no vertex"));
+            }
+            (
+                s.len(),
+                roots,
+                s.depth(),
+                rig.skin.max_influences(),
+                unweighted,
+                unused,
+            )
+        }
+    };
+    if mesh.triangles.is_empty() {
+        warnings.push("the mesh has no triangles".into());
+    }
+    Summary {
+        vertices: mesh.vertex_count(),
+        triangles: mesh.triangles.len(),
+        components: connected_components(model),
+        bbox_min: lo.to_array(),
+        bbox_max: hi.to_array(),
+        joints,
+        roots,
+        depth,
+        max_influences,
+        unweighted_vertices: unweighted,
+        non_influencing_joints: non_influencing,
+        warnings,
+    }
+}
+
+fn connected_components(model: &Model) -> usize {
+    let mesh = &model.mesh;
+    let mut uf = UnionFind::new(mesh.vertex_count());
+    let mut first_at: std::collections::HashMap<[u32; 3], usize> = Default::default();
+    for (i, p) in mesh.positions.iter().enumerate() {
+        let key = p.to_array().map(f32::to_bits);
+        let first = *first_at.entry(key).or_insert(i);
+        uf.union(first, i);
+    }
+    for t in &mesh.triangles {
+        uf.union(t[0] as usize, t[1] as usize);
+        uf.union(t[0] as usize, t[2] as usize);
+    }
+    (0..mesh.vertex_count())
+        .filter(|&i| uf.find(i) == i)
+        .count()
+}

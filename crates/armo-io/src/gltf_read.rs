@@ -1,0 +1,517 @@
+//! glTF 2.0 reading (`.gltf` with external or embedded buffers, `.glb`).
+//!
+//! Semantics (SPEC §5): every triangle primitive of the default scene, merged, in world space; a
+//! skinned primitive is placed by its skin, v' = Σ w_j · World(joint_j) · IBM_j · v, ignoring the
+//! mesh node's own transform. The skeleton is the union of `skins[].joints`; a joint's parent is
+//! its nearest ancestor node that is also a joint. Joint positions are the world translations of
+//! the joint nodes when those nodes are in the bind pose (all skinning matrices World·IBM agree).
+//! When they are not (the node TRS hold an animation frame) the bind pose is rebuilt from the
+//! `inverseBindMatrices` around the skin's top joint, and vertices follow that joint's matrix.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use armo_core::{Influence, Mesh, Model, Rig, Skeleton, Skin, Vec3};
+use glam::Mat4;
+use gltf::mesh::Mode;
+
+use crate::{Format, Imported, IoError};
+
+pub struct Gltf;
+
+impl Format for Gltf {
+    fn name(&self) -> &'static str {
+        "glTF"
+    }
+
+    fn extensions(&self) -> &'static [&'static str] {
+        &["glb", "gltf"]
+    }
+
+    fn read(&self, path: &Path) -> Result<Imported, IoError> {
+        let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+        let fail = |m: String| IoError::parse(path, "glTF", m);
+        check_glb_header(&bytes).map_err(fail)?;
+        let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| fail(e.to_string()))?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+            .map_err(|e| fail(e.to_string()))?;
+        let buffers: Vec<&[u8]> = buffers.iter().map(|b| b.0.as_slice()).collect();
+        build(&gltf.document, &buffers).map_err(fail)
+    }
+
+    fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
+        let is_glb = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+        if !is_glb {
+            let what = "writing .gltf (write .glb instead)";
+            return Err(IoError::Unsupported {
+                path: path.to_owned(),
+                format: "glTF",
+                what,
+            });
+        }
+        crate::gltf_write::write_glb(model, path)
+    }
+}
+
+/// `gltf` subtracts the header size from the declared length without checking it; reject such
+/// files before they reach it.
+fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    if bytes.len() < 20 {
+        return Err(format!("GLB is truncated ({} bytes)", bytes.len()));
+    }
+    let declared = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes")) as usize;
+    if declared < 20 || declared > bytes.len() {
+        return Err(format!(
+            "GLB header declares {declared} bytes, file has {}",
+            bytes.len()
+        ));
+    }
+    Ok(())
+}
+
+/// What the meshes need to know about one skin.
+struct SkinInfo {
+    /// Global joint index of each of the skin's joints.
+    joints: Vec<usize>,
+    /// World · IBM per skin joint.
+    skinning: Vec<Mat4>,
+    /// Whether all skinning matrices agree (joint nodes in the bind pose).
+    in_bind_pose: bool,
+    /// The skinning matrix of the skin's top joint.
+    reference: Mat4,
+}
+
+fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
+    let mut warnings = Vec::new();
+    let nodes: Vec<gltf::Node> = doc.nodes().collect();
+    let parent = node_parents(&nodes)?;
+    let world = world_matrices(&nodes, &parent);
+
+    // Skeleton: the union of all skins' joints, in order of first appearance.
+    let mut joint_of_node: HashMap<usize, usize> = HashMap::new();
+    let mut joint_nodes: Vec<usize> = Vec::new();
+    for skin in doc.skins() {
+        for j in skin.joints() {
+            joint_of_node.entry(j.index()).or_insert_with(|| {
+                joint_nodes.push(j.index());
+                joint_nodes.len() - 1
+            });
+        }
+    }
+    let mut bind: Vec<Option<Mat4>> = vec![None; joint_nodes.len()];
+    let mut skins = Vec::new();
+    for skin in doc.skins() {
+        let joints: Vec<usize> = skin.joints().map(|j| joint_of_node[&j.index()]).collect();
+        let ibms: Vec<Mat4> = match skin.inverse_bind_matrices() {
+            Some(acc) => {
+                check_accessor(&acc, buffers).map_err(|e| format!("skin {}: {e}", skin.index()))?;
+                let reader = skin.reader(|b| buffers.get(b.index()).copied());
+                reader
+                    .read_inverse_bind_matrices()
+                    .map(|it| it.map(|m| Mat4::from_cols_array_2d(&m)).collect())
+                    .unwrap_or_default()
+            }
+            None => vec![Mat4::IDENTITY; joints.len()],
+        };
+        if ibms.len() < joints.len() {
+            return Err(format!(
+                "skin {} has {} joints but {} inverse bind matrices",
+                skin.index(),
+                joints.len(),
+                ibms.len()
+            ));
+        }
+        let skinning: Vec<Mat4> = skin
+            .joints()
+            .zip(&ibms)
+            .map(|(j, ibm)| world[j.index()] * *ibm)
+            .collect();
+        // The top joint: the one with the fewest node ancestors.
+        let top = (0..joints.len())
+            .min_by_key(|&k| ancestors(&parent, joint_nodes[joints[k]]).count())
+            .unwrap_or(0);
+        let reference = skinning.get(top).copied().unwrap_or(Mat4::IDENTITY);
+        let in_bind_pose = skinning.iter().all(|s| same_matrix(s, &reference));
+        if !in_bind_pose {
+            warnings.push(format!(
+                "skin {}: joint nodes are not in the bind pose; joints placed from inverseBindMatrices",
+                skin.index()
+            ));
+        }
+        for (k, &j) in joints.iter().enumerate() {
+            if bind[j].is_none() {
+                bind[j] = Some(if in_bind_pose {
+                    world[joint_nodes[j]]
+                } else {
+                    reference * ibms[k].inverse()
+                });
+            }
+        }
+        skins.push(SkinInfo {
+            joints,
+            skinning,
+            in_bind_pose,
+            reference,
+        });
+    }
+
+    let skeleton = Skeleton {
+        names: joint_nodes
+            .iter()
+            .enumerate()
+            .map(|(j, &n)| {
+                nodes[n]
+                    .name()
+                    .map_or_else(|| format!("joint{j}"), str::to_owned)
+            })
+            .collect(),
+        positions: bind
+            .iter()
+            .map(|m| m.unwrap_or(Mat4::IDENTITY).w_axis.truncate())
+            .collect(),
+        parents: joint_nodes
+            .iter()
+            .map(|&n| ancestors(&parent, n).find_map(|a| joint_of_node.get(&a).copied()))
+            .collect(),
+    };
+
+    let mut builder = MeshBuilder::default();
+    for node in scene_nodes(doc, &nodes, &parent) {
+        let Some(mesh) = node.mesh() else { continue };
+        let skin = node.skin().map(|s| &skins[s.index()]);
+        for primitive in mesh.primitives() {
+            let label = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+            builder
+                .add(
+                    &primitive,
+                    buffers,
+                    world[node.index()],
+                    skin,
+                    &mut warnings,
+                )
+                .map_err(|e| format!("{label}: {e}"))?;
+        }
+    }
+    if builder.unnormalized > 0 {
+        warnings.push(format!(
+            "{} vertices had weights not summing to 1; renormalised",
+            builder.unnormalized
+        ));
+    }
+    let normals = (!builder.missing_normals && builder.normals.len() == builder.positions.len())
+        .then_some(builder.normals);
+    let mesh = Mesh {
+        positions: builder.positions,
+        triangles: builder.triangles,
+        normals,
+    };
+    let rig = (!skeleton.is_empty()).then(|| Rig {
+        skeleton,
+        skin: Skin {
+            influences: builder.influences,
+        },
+    });
+    Ok(Imported {
+        model: Model { mesh, rig },
+        warnings,
+    })
+}
+
+#[derive(Default)]
+struct MeshBuilder {
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    normals: Vec<Vec3>,
+    missing_normals: bool,
+    influences: Vec<Vec<Influence>>,
+    primitives: usize,
+    unnormalized: usize,
+}
+
+impl MeshBuilder {
+    fn add(
+        &mut self,
+        primitive: &gltf::Primitive,
+        buffers: &[&[u8]],
+        node_world: Mat4,
+        skin: Option<&SkinInfo>,
+        warnings: &mut Vec<String>,
+    ) -> Result<(), String> {
+        if !matches!(
+            primitive.mode(),
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            warnings.push(format!(
+                "skipped a {:?} primitive (not triangles)",
+                primitive.mode()
+            ));
+            return Ok(());
+        }
+        for (_, acc) in primitive.attributes() {
+            check_accessor(&acc, buffers)?;
+        }
+        if let Some(acc) = primitive.indices() {
+            check_accessor(&acc, buffers)?;
+        }
+        let reader = primitive.reader(|b| buffers.get(b.index()).copied());
+        let Some(positions) = reader.read_positions() else {
+            warnings.push("skipped a primitive without POSITION".into());
+            return Ok(());
+        };
+        let local: Vec<Vec3> = positions.map(Vec3::from).collect();
+        let count = local.len();
+        let normals: Option<Vec<Vec3>> = reader.read_normals().map(|n| n.map(Vec3::from).collect());
+        let indices: Vec<u32> = match reader.read_indices() {
+            Some(ix) => ix.into_u32().collect(),
+            None => (0..count as u32).collect(),
+        };
+        if let Some(&bad) = indices.iter().find(|&&i| i as usize >= count) {
+            return Err(format!("index {bad} is out of range for {count} vertices"));
+        }
+
+        // Influences in skin-local joint indices, from every JOINTS_n/WEIGHTS_n pair.
+        let mut influences: Vec<Vec<Influence>> = vec![Vec::new(); count];
+        if let Some(skin) = skin {
+            let mut set = 0;
+            while let (Some(joints), Some(weights)) =
+                (reader.read_joints(set), reader.read_weights(set))
+            {
+                for (v, (js, ws)) in joints
+                    .into_u16()
+                    .zip(weights.into_f32())
+                    .enumerate()
+                    .take(count)
+                {
+                    for (&joint, &weight) in js.iter().zip(&ws) {
+                        if weight == 0.0 {
+                            continue;
+                        }
+                        if joint as usize >= skin.joints.len() {
+                            return Err(format!(
+                                "JOINTS_{set} of vertex {v} names joint {joint}, but the skin has {} joints",
+                                skin.joints.len()
+                            ));
+                        }
+                        if !weight.is_finite() || weight < 0.0 {
+                            return Err(format!("WEIGHTS_{set} of vertex {v} holds {weight}"));
+                        }
+                        let list = &mut influences[v];
+                        match list.iter_mut().find(|i| i.joint == joint as u32) {
+                            Some(i) => i.weight += weight,
+                            None => list.push(Influence {
+                                joint: joint as u32,
+                                weight,
+                            }),
+                        }
+                    }
+                }
+                set += 1;
+            }
+        }
+
+        let offset = self.positions.len() as u32;
+        for (v, p) in local.iter().enumerate() {
+            let list = &mut influences[v];
+            let sum: f32 = list.iter().map(|i| i.weight).sum();
+            if sum > 0.0 {
+                if (sum - 1.0).abs() > 1e-2 {
+                    self.unnormalized += 1;
+                }
+                list.iter_mut().for_each(|i| i.weight /= sum);
+            }
+            let matrix = match skin {
+                Some(s) if s.in_bind_pose && sum > 0.0 => blend(&s.skinning, list),
+                Some(s) if sum > 0.0 => s.reference,
+                _ => node_world,
+            };
+            self.positions.push(matrix.transform_point3(*p));
+            if let Some(n) = normals.as_ref().and_then(|n| n.get(v)) {
+                let normal_matrix = glam::Mat3::from_mat4(matrix).inverse().transpose();
+                self.normals
+                    .push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
+            }
+            let global = list
+                .iter()
+                .map(|i| Influence {
+                    joint: skin.map_or(0, |s| s.joints[i.joint as usize]) as u32,
+                    weight: i.weight,
+                })
+                .collect();
+            self.influences.push(global);
+        }
+        // A part without normals drops them for the whole mesh rather than mixing.
+        if normals.as_ref().is_none_or(|n| n.len() != count) {
+            self.missing_normals = true;
+        }
+        self.primitives += 1;
+
+        let corners = |i: usize| indices[i] + offset;
+        match primitive.mode() {
+            Mode::Triangles => {
+                for t in indices.chunks_exact(3) {
+                    self.triangles
+                        .push([t[0] + offset, t[1] + offset, t[2] + offset]);
+                }
+            }
+            Mode::TriangleStrip => {
+                for i in 2..indices.len() {
+                    let t = if i % 2 == 0 {
+                        [i - 2, i - 1, i]
+                    } else {
+                        [i - 1, i - 2, i]
+                    };
+                    self.triangles.push(t.map(corners));
+                }
+            }
+            _ => {
+                for i in 2..indices.len() {
+                    self.triangles.push([0, i - 1, i].map(corners));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn blend(skinning: &[Mat4], influences: &[Influence]) -> Mat4 {
+    influences.iter().fold(Mat4::ZERO, |acc, i| {
+        acc + skinning[i.joint as usize] * i.weight
+    })
+}
+
+fn same_matrix(a: &Mat4, b: &Mat4) -> bool {
+    let scale = 1.0
+        + a.to_cols_array()
+            .iter()
+            .chain(&b.to_cols_array())
+            .fold(0.0f32, |m, x| m.max(x.abs()));
+    a.to_cols_array()
+        .iter()
+        .zip(b.to_cols_array())
+        .all(|(x, y)| (x - y).abs() <= 1e-4 * scale)
+}
+
+fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
+    let mut parent = vec![None; nodes.len()];
+    for node in nodes {
+        for child in node.children() {
+            if parent[child.index()].replace(node.index()).is_some() {
+                return Err(format!("node {} has more than one parent", child.index()));
+            }
+        }
+    }
+    for start in 0..nodes.len() {
+        if ancestors(&parent, start).take(nodes.len() + 1).count() > nodes.len() {
+            return Err(format!(
+                "node {start} is its own ancestor: the node hierarchy has a cycle"
+            ));
+        }
+    }
+    Ok(parent)
+}
+
+fn ancestors(parent: &[Option<usize>], node: usize) -> impl Iterator<Item = usize> + '_ {
+    std::iter::successors(parent[node], |&n| parent[n])
+}
+
+/// World matrices of all nodes; requires an acyclic `parent`.
+fn world_matrices(nodes: &[gltf::Node], parent: &[Option<usize>]) -> Vec<Mat4> {
+    let local: Vec<Mat4> = nodes
+        .iter()
+        .map(|n| Mat4::from_cols_array_2d(&n.transform().matrix()))
+        .collect();
+    let mut world: Vec<Option<Mat4>> = vec![None; nodes.len()];
+    for start in 0..nodes.len() {
+        // Climb to the nearest computed ancestor, then come back down.
+        let mut chain = vec![start];
+        while let Some(p) = parent[*chain.last().expect("non-empty")] {
+            if world[p].is_some() {
+                break;
+            }
+            chain.push(p);
+        }
+        for &n in chain.iter().rev() {
+            if world[n].is_none() {
+                let up = parent[n].and_then(|p| world[p]).unwrap_or(Mat4::IDENTITY);
+                world[n] = Some(up * local[n]);
+            }
+        }
+    }
+    world
+        .into_iter()
+        .map(|m| m.unwrap_or(Mat4::IDENTITY))
+        .collect()
+}
+
+/// Nodes of the default scene (or the first scene, or every root node), depth-first.
+fn scene_nodes<'a>(
+    doc: &'a gltf::Document,
+    nodes: &[gltf::Node<'a>],
+    parent: &[Option<usize>],
+) -> Vec<gltf::Node<'a>> {
+    let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(scene) => scene.nodes().collect(),
+        None => nodes
+            .iter()
+            .filter(|n| parent[n.index()].is_none())
+            .cloned()
+            .collect(),
+    };
+    let mut out = Vec::new();
+    let mut stack: Vec<gltf::Node> = roots.into_iter().rev().collect();
+    let mut seen = vec![false; nodes.len()];
+    while let Some(node) = stack.pop() {
+        if std::mem::replace(&mut seen[node.index()], true) {
+            continue;
+        }
+        let mut children: Vec<gltf::Node> = node.children().collect();
+        children.reverse();
+        out.push(node);
+        stack.extend(children);
+    }
+    out
+}
+
+/// The `gltf` reader indexes buffers without bounds checks; make sure every byte an accessor
+/// covers exists, so a truncated or corrupt file is an error, not a crash.
+fn check_accessor(acc: &gltf::Accessor, buffers: &[&[u8]]) -> Result<(), String> {
+    if acc.sparse().is_some() {
+        return Err(format!(
+            "accessor {} is sparse, which armo does not read",
+            acc.index()
+        ));
+    }
+    let Some(view) = acc.view() else {
+        return Ok(());
+    };
+    let buffer = buffers.get(view.buffer().index()).ok_or("missing buffer")?;
+    let view_end = view.offset().checked_add(view.length());
+    if view_end.is_none_or(|end| end > buffer.len()) {
+        return Err(format!(
+            "buffer view {} runs past the end of its buffer",
+            view.index()
+        ));
+    }
+    let elem = acc.size();
+    let stride = view.stride().unwrap_or(elem).max(elem);
+    if acc.count() > 0 {
+        let end = (acc.count() - 1)
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(acc.offset()))
+            .and_then(|x| x.checked_add(elem));
+        if end.is_none_or(|end| end > view.length()) {
+            return Err(format!(
+                "accessor {} runs past the end of buffer view {}",
+                acc.index(),
+                view.index()
+            ));
+        }
+    }
+    Ok(())
+}

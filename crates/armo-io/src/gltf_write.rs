@@ -1,0 +1,338 @@
+//! Rigged GLB writing, exactly as SPEC §5 says: one skinned mesh node at the scene root with an
+//! identity transform, joint nodes as a hierarchy of local translations, `inverseBindMatrices` =
+//! inverse of each joint's world bind matrix, `JOINTS_0` as u8/u16, `WEIGHTS_0` as float with
+//! the top four influences renormalised, `POSITION` min/max set.
+//!
+//! A vertex without weight is bound to its nearest joint (a zero weight sum is invalid glTF and
+//! leaves the vertex behind in every engine).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use armo_core::{Influence, MAX_GLTF_INFLUENCES, Model, Vec3, top_k_of};
+use gltf_json as json;
+use json::validation::{Checked::Valid, USize64};
+
+use crate::names::unique_names;
+use crate::{IoError, write_atomic};
+
+#[derive(Clone, Debug)]
+pub struct GlbOptions {
+    /// The `asset.generator` string.
+    pub generator: String,
+}
+
+impl Default for GlbOptions {
+    fn default() -> Self {
+        Self {
+            generator: format!("armo {}", env!("CARGO_PKG_VERSION")),
+        }
+    }
+}
+
+pub(crate) fn write_glb(model: &Model, path: &Path) -> Result<(), IoError> {
+    let bytes =
+        glb_bytes(model, &GlbOptions::default()).map_err(|m| IoError::parse(path, "GLB", m))?;
+    write_atomic(path, |w| w.write_all(&bytes))
+}
+
+/// Accumulates the binary chunk and the accessors that point into it.
+struct BinBuilder {
+    root: json::Root,
+    bin: Vec<u8>,
+}
+
+impl BinBuilder {
+    fn accessor(
+        &mut self,
+        data: &[u8],
+        count: usize,
+        component: json::accessor::ComponentType,
+        type_: json::accessor::Type,
+        target: Option<json::buffer::Target>,
+        bounds: Option<(serde_json::Value, serde_json::Value)>,
+    ) -> json::Index<json::Accessor> {
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        let view = self.root.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64::from(data.len()),
+            byte_offset: Some(USize64::from(self.bin.len())),
+            byte_stride: None,
+            name: None,
+            target: target.map(Valid),
+            extensions: None,
+            extras: Default::default(),
+        });
+        self.bin.extend_from_slice(data);
+        let (min, max) = bounds.map_or((None, None), |(lo, hi)| (Some(lo), Some(hi)));
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(component)),
+            extensions: None,
+            extras: Default::default(),
+            type_: Valid(type_),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    }
+}
+
+fn f32_bytes(values: impl IntoIterator<Item = f32>) -> Vec<u8> {
+    values.into_iter().flat_map(f32::to_le_bytes).collect()
+}
+
+/// The GLB file for `model` (which must be valid).
+pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String> {
+    use json::accessor::{ComponentType as C, Type as T};
+    use json::buffer::Target;
+
+    let mesh = &model.mesh;
+    let n = mesh.vertex_count();
+    let mut b = BinBuilder {
+        root: json::Root {
+            asset: json::Asset {
+                generator: Some(options.generator.clone()),
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        bin: Vec::new(),
+    };
+
+    let (lo, hi) = mesh.bounds().ok_or("the mesh has no vertices")?;
+    let positions = b.accessor(
+        &f32_bytes(mesh.positions.iter().flat_map(|p| p.to_array())),
+        n,
+        C::F32,
+        T::Vec3,
+        Some(Target::ArrayBuffer),
+        Some((
+            serde_json::json!(lo.to_array()),
+            serde_json::json!(hi.to_array()),
+        )),
+    );
+    let normals: Vec<Vec3> = match &mesh.normals {
+        Some(given) => given
+            .iter()
+            .map(|v| v.try_normalize().unwrap_or(Vec3::Y))
+            .collect(),
+        None => mesh.compute_normals(),
+    };
+    let normals = b.accessor(
+        &f32_bytes(normals.iter().flat_map(|p| p.to_array())),
+        n,
+        C::F32,
+        T::Vec3,
+        Some(Target::ArrayBuffer),
+        None,
+    );
+    let mut attributes = BTreeMap::new();
+    attributes.insert(Valid(json::mesh::Semantic::Positions), positions);
+    attributes.insert(Valid(json::mesh::Semantic::Normals), normals);
+
+    let flat: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+    let indices = if n <= u16::MAX as usize {
+        let data: Vec<u8> = flat
+            .iter()
+            .flat_map(|&i| (i as u16).to_le_bytes())
+            .collect();
+        b.accessor(
+            &data,
+            flat.len(),
+            C::U16,
+            T::Scalar,
+            Some(Target::ElementArrayBuffer),
+            None,
+        )
+    } else {
+        let data: Vec<u8> = flat.iter().flat_map(|&i| i.to_le_bytes()).collect();
+        b.accessor(
+            &data,
+            flat.len(),
+            C::U32,
+            T::Scalar,
+            Some(Target::ElementArrayBuffer),
+            None,
+        )
+    };
+
+    let mut mesh_node = json::Node {
+        mesh: Some(json::Index::new(0)),
+        name: Some("mesh".into()),
+        ..Default::default()
+    };
+    let mut scene_nodes = vec![json::Index::new(0)];
+
+    if let Some(rig) = &model.rig {
+        let skeleton = &rig.skeleton;
+        let joint_count = skeleton.len();
+        if joint_count > u16::MAX as usize {
+            return Err(format!(
+                "{joint_count} joints do not fit glTF's 16-bit JOINTS_0"
+            ));
+        }
+        let mut joints_data = Vec::with_capacity(n * 8);
+        let mut weights = Vec::with_capacity(n * 4);
+        for (v, list) in rig.skin.influences.iter().enumerate() {
+            let mut top = top_k_of(list, MAX_GLTF_INFLUENCES);
+            if top.is_empty() {
+                top.push(Influence {
+                    joint: nearest_joint(mesh.positions[v], &skeleton.positions),
+                    weight: 1.0,
+                });
+            }
+            let slots = gltf_weights(&top);
+            for (joint, _) in slots {
+                if joint_count <= 256 {
+                    joints_data.push(joint as u8);
+                } else {
+                    joints_data.extend_from_slice(&(joint as u16).to_le_bytes());
+                }
+            }
+            weights.extend(slots.iter().map(|s| s.1));
+        }
+        let component = if joint_count <= 256 { C::U8 } else { C::U16 };
+        let joints = b.accessor(
+            &joints_data,
+            n,
+            component,
+            T::Vec4,
+            Some(Target::ArrayBuffer),
+            None,
+        );
+        let weights = b.accessor(
+            &f32_bytes(weights),
+            n,
+            C::F32,
+            T::Vec4,
+            Some(Target::ArrayBuffer),
+            None,
+        );
+        attributes.insert(Valid(json::mesh::Semantic::Joints(0)), joints);
+        attributes.insert(Valid(json::mesh::Semantic::Weights(0)), weights);
+
+        // Joint worlds are pure translations, so each IBM is the opposite translation.
+        let ibm = f32_bytes(
+            skeleton
+                .positions
+                .iter()
+                .flat_map(|p| glam::Mat4::from_translation(-*p).to_cols_array()),
+        );
+        let ibm = b.accessor(&ibm, joint_count, C::F32, T::Mat4, None, None);
+
+        // Engines and Blender address bones by name.
+        let names = unique_names(&skeleton.names, str::to_owned);
+        let children = skeleton.children();
+        let first_joint_node = 1u32;
+        for j in 0..joint_count {
+            let local = match skeleton.parents[j] {
+                Some(p) => skeleton.positions[j] - skeleton.positions[p],
+                None => skeleton.positions[j],
+            };
+            let kids: Vec<json::Index<json::Node>> = children[j]
+                .iter()
+                .map(|&c| json::Index::new(first_joint_node + c as u32))
+                .collect();
+            b.root.push(json::Node {
+                name: Some(names[j].clone()),
+                translation: Some(local.to_array()),
+                children: (!kids.is_empty()).then_some(kids),
+                ..Default::default()
+            });
+        }
+        let roots = skeleton.roots();
+        scene_nodes.extend(
+            roots
+                .iter()
+                .map(|&r| json::Index::new(first_joint_node + r as u32)),
+        );
+        b.root.push(json::Skin {
+            extensions: None,
+            extras: Default::default(),
+            inverse_bind_matrices: Some(ibm),
+            joints: (0..joint_count)
+                .map(|j| json::Index::new(first_joint_node + j as u32))
+                .collect(),
+            name: Some("armature".into()),
+            skeleton: (roots.len() == 1)
+                .then(|| json::Index::new(first_joint_node + roots[0] as u32)),
+        });
+        mesh_node.skin = Some(json::Index::new(0));
+    }
+
+    b.root.push(json::Mesh {
+        extensions: None,
+        extras: Default::default(),
+        name: Some("mesh".into()),
+        primitives: vec![json::mesh::Primitive {
+            attributes,
+            extensions: None,
+            extras: Default::default(),
+            indices: Some(indices),
+            material: None,
+            mode: Valid(json::mesh::Mode::Triangles),
+            targets: None,
+        }],
+        weights: None,
+    });
+    // The mesh node must be node 0: joint nodes were numbered from 1.
+    b.root.nodes.insert(0, mesh_node);
+    let scene = b.root.push(json::Scene {
+        extensions: None,
+        extras: Default::default(),
+        name: Some("scene".into()),
+        nodes: scene_nodes,
+    });
+    b.root.scene = Some(scene);
+
+    while b.bin.len() % 4 != 0 {
+        b.bin.push(0);
+    }
+    b.root.push(json::Buffer {
+        byte_length: USize64::from(b.bin.len()),
+        name: None,
+        uri: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    let json_bytes = b.root.to_vec().map_err(|e| e.to_string())?;
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header {
+            magic: *b"glTF",
+            version: 2,
+            length: 0,
+        },
+        json: json_bytes.into(),
+        bin: Some(b.bin.into()),
+    };
+    glb.to_vec().map_err(|e| e.to_string())
+}
+
+/// Four (joint, weight) slots; unused slots are joint 0 with weight 0. The largest weight absorbs
+/// the float rounding so the sum is as close to 1 as f32 allows (the validator checks it).
+fn gltf_weights(top: &[Influence]) -> [(u32, f32); 4] {
+    let mut slots = [(0u32, 0.0f32); 4];
+    for (slot, inf) in slots.iter_mut().zip(top) {
+        *slot = (inf.joint, inf.weight);
+    }
+    let rest: f32 = slots[1..].iter().map(|s| s.1).sum();
+    slots[0].1 = 1.0 - rest;
+    slots
+}
+
+fn nearest_joint(p: Vec3, joints: &[Vec3]) -> u32 {
+    (0..joints.len())
+        .min_by(|&a, &b| {
+            joints[a]
+                .distance_squared(p)
+                .total_cmp(&joints[b].distance_squared(p))
+        })
+        .unwrap_or(0) as u32
+}

@@ -1,0 +1,111 @@
+//! armo-io owns every file format armo reads or writes. Each format implements [`Format`];
+//! [`import`] picks one by extension, reads the file and validates the [`Model`] it yields, so
+//! callers get either a consistent model or an [`IoError`] that names the file and the problem.
+//! Writers go through [`write_atomic`]: a failed export never leaves a half-written file.
+//!
+//! | format | read | write |
+//! |---|---|---|
+//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin | rigged GLB (SPEC §5) |
+//! | FBX binary and ASCII (`.fbx`) | mesh, skeleton, skin | – |
+//! | OBJ, PLY, STL | mesh | OBJ |
+//! | RigNet (`.txt` beside an `.obj`) | skeleton, skin | skeleton, skin (+ OBJ) |
+
+mod atomic;
+mod error;
+mod fbx;
+mod gltf_read;
+mod gltf_write;
+mod mesh_formats;
+mod names;
+mod rignet;
+
+use std::path::Path;
+
+use armo_core::Model;
+
+pub use atomic::write_atomic;
+pub use error::IoError;
+pub use gltf_write::{GlbOptions, glb_bytes};
+pub use rignet::{RIGNET_SUFFIX, rig_text};
+
+/// A model as read from a file, with what the reader noticed but could repair.
+#[derive(Clone, Debug, Default)]
+pub struct Imported {
+    pub model: Model,
+    pub warnings: Vec<String>,
+}
+
+/// One file format. Readers return models that may still be invalid; [`import`] validates.
+pub trait Format: Sync {
+    /// Short name for messages ("glTF", "FBX", …).
+    fn name(&self) -> &'static str;
+    /// Lower-case file extensions without the dot.
+    fn extensions(&self) -> &'static [&'static str];
+    fn read(&self, path: &Path) -> Result<Imported, IoError>;
+    /// Writes `model` to `path` (atomically). Formats that cannot be written say so.
+    fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
+        let _ = model;
+        Err(IoError::Unsupported {
+            path: path.to_owned(),
+            format: self.name(),
+            what: "writing",
+        })
+    }
+}
+
+/// Every format armo knows, in the order extensions are matched.
+pub fn formats() -> &'static [&'static dyn Format] {
+    &[
+        &gltf_read::Gltf,
+        &fbx::Fbx,
+        &mesh_formats::Obj,
+        &mesh_formats::Ply,
+        &mesh_formats::Stl,
+        &rignet::RigNet,
+    ]
+}
+
+/// The format for `path`, chosen by its extension.
+pub fn format_for(path: &Path) -> Result<&'static dyn Format, IoError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    formats()
+        .iter()
+        .copied()
+        .find(|f| f.extensions().contains(&ext.as_str()))
+        .ok_or_else(|| IoError::UnknownFormat {
+            path: path.to_owned(),
+            extension: ext,
+        })
+}
+
+/// Reads and validates any supported file.
+pub fn import(path: &Path) -> Result<Imported, IoError> {
+    let imported = format_for(path)?.read(path)?;
+    imported
+        .model
+        .validate()
+        .map_err(|source| IoError::Invalid {
+            path: path.to_owned(),
+            source,
+        })?;
+    Ok(imported)
+}
+
+/// Reads and validates any supported file, dropping the warnings.
+pub fn read_model(path: &Path) -> Result<Model, IoError> {
+    import(path).map(|i| i.model)
+}
+
+/// Validates `model` and writes it in the format `path`'s extension names.
+pub fn write_model(model: &Model, path: &Path) -> Result<(), IoError> {
+    let format = format_for(path)?;
+    model.validate().map_err(|source| IoError::Invalid {
+        path: path.to_owned(),
+        source,
+    })?;
+    format.write(model, path)
+}
