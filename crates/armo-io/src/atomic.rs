@@ -25,7 +25,18 @@ pub fn write_atomic(
         fill(&mut writer).map_err(err)?;
         writer.flush().map_err(err)?;
     }
+    // Temporary files are created private; give the result the permissions of the file it
+    // replaces, or the usual rw-r--r--.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let permissions = std::fs::metadata(path)
+            .map(|m| m.permissions())
+            .unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644));
+        tmp.as_file().set_permissions(permissions).map_err(err)?;
+    }
     tmp.as_file().sync_all().map_err(err)?;
     tmp.persist(path).map_err(|e| err(e.error))?;
     Ok(())
 }
+

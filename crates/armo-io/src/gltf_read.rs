@@ -30,14 +30,8 @@ impl Format for Gltf {
 
     fn read(&self, path: &Path) -> Result<Imported, IoError> {
         let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
-        let fail = |m: String| IoError::parse(path, "glTF", m);
-        check_glb_header(&bytes).map_err(fail)?;
-        let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| fail(e.to_string()))?;
         let base = path.parent().unwrap_or(Path::new("."));
-        let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
-            .map_err(|e| fail(e.to_string()))?;
-        let buffers: Vec<&[u8]> = buffers.iter().map(|b| b.0.as_slice()).collect();
-        build(&gltf.document, &buffers).map_err(fail)
+        gltf_from_bytes(&bytes, Some(base)).map_err(|m| IoError::parse(path, "glTF", m))
     }
 
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
@@ -54,6 +48,19 @@ impl Format for Gltf {
         }
         crate::gltf_write::write_glb(model, path)
     }
+}
+
+/// Reads glTF or GLB from memory; external buffers are resolved against `base` (none: only
+/// embedded and GLB buffers load).
+pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>) -> Result<Imported, String> {
+    check_glb_header(bytes)?;
+    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
+    if base.is_none() && gltf.document.buffers().any(|b| matches!(b.source(), gltf::buffer::Source::Uri(u) if !u.starts_with("data:"))) {
+        return Err("external buffers need a base folder".into());
+    }
+    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| e.to_string())?;
+    let buffers: Vec<&[u8]> = buffers.iter().map(|b| b.0.as_slice()).collect();
+    build(&gltf.document, &buffers)
 }
 
 /// `gltf` subtracts the header size from the declared length without checking it; reject such

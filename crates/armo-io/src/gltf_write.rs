@@ -1,6 +1,6 @@
 //! Rigged GLB writing, exactly as SPEC §5 says: one skinned mesh node at the scene root with an
 //! identity transform, joint nodes as a hierarchy of local translations, `inverseBindMatrices` =
-//! inverse of each joint's world bind matrix, `JOINTS_0` as u8/u16, `WEIGHTS_0` as float with
+//! inverse of each joint's world bind matrix (under one plain `armature` node), `JOINTS_0` as u8/u16, `WEIGHTS_0` as float with
 //! the top four influences renormalised, `POSITION` min/max set.
 //!
 //! A vertex without weight is bound to its nearest joint (a zero weight sum is invalid glTF and
@@ -247,22 +247,24 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
                 ..Default::default()
             });
         }
+        // The validator wants all skin joints under one node; a plain (non-joint) "armature"
+        // node holds the roots, so a forest stays a forest when read back.
         let roots = skeleton.roots();
-        scene_nodes.extend(
-            roots
-                .iter()
-                .map(|&r| json::Index::new(first_joint_node + r as u32)),
-        );
+        let armature = b.root.push(json::Node {
+            name: Some("armature".into()),
+            children: Some(roots.iter().map(|&r| json::Index::new(first_joint_node + r as u32)).collect()),
+            ..Default::default()
+        });
+        // Node indices shift by one when the mesh node is inserted at 0 below.
+        let armature = json::Index::new(armature.value() as u32 + 1);
+        scene_nodes.push(armature);
         b.root.push(json::Skin {
             extensions: None,
             extras: Default::default(),
             inverse_bind_matrices: Some(ibm),
-            joints: (0..joint_count)
-                .map(|j| json::Index::new(first_joint_node + j as u32))
-                .collect(),
+            joints: (0..joint_count).map(|j| json::Index::new(first_joint_node + j as u32)).collect(),
             name: Some("armature".into()),
-            skeleton: (roots.len() == 1)
-                .then(|| json::Index::new(first_joint_node + roots[0] as u32)),
+            skeleton: Some(armature),
         });
         mesh_node.skin = Some(json::Index::new(0));
     }

@@ -15,6 +15,7 @@ mod error;
 mod fbx;
 mod gltf_read;
 mod gltf_write;
+pub mod manifest;
 mod mesh_formats;
 mod names;
 mod rignet;

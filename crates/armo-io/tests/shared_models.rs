@@ -1,0 +1,131 @@
+//! Every real model in shared/data/rigged imports with the manifest's counts and survives
+//! export → import (GLB and RigNet txt); exported GLBs pass Khronos gltf-validator and load in
+//! three.js with one SkinnedMesh and the right bone count.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use armo_core::{Model, MAX_GLTF_INFLUENCES};
+use armo_io::{read_model, write_model};
+use armo_testkit::shared_manifest;
+
+fn load_all() -> Vec<(String, Model)> {
+    let manifest = shared_manifest();
+    assert!(manifest.entries.len() >= 200, "expected the full shared set");
+    manifest
+        .entries
+        .iter()
+        .map(|e| {
+            let model = read_model(&manifest.path_of(e)).unwrap_or_else(|err| panic!("{err}"));
+            (e.id.clone(), model)
+        })
+        .collect()
+}
+
+#[test]
+fn every_shared_model_imports_with_manifest_counts() {
+    let manifest = shared_manifest();
+    for e in &manifest.entries {
+        let model = read_model(&manifest.path_of(e)).unwrap_or_else(|err| panic!("{err}"));
+        assert_eq!(model.mesh.vertex_count(), e.vertices, "{}: vertices", e.id);
+        assert_eq!(model.mesh.triangles.len(), e.triangles, "{}: triangles", e.id);
+        assert_eq!(model.skeleton().map_or(0, |s| s.len()), e.joints, "{}: joints", e.id);
+    }
+}
+
+/// Compares `back` with `original`: same topology, joints within 1e-5 of the bbox diagonal,
+/// weights (top four, renormalised, as GLB stores them) within 1e-4.
+fn assert_same_rig(id: &str, original: &Model, back: &Model) {
+    assert_eq!(back.mesh.vertex_count(), original.mesh.vertex_count(), "{id}");
+    assert_eq!(back.mesh.triangles, original.mesh.triangles, "{id}");
+    let (lo, hi) = original.mesh.bounds().unwrap();
+    let size = (hi - lo).length();
+    let (a, b) = (original.rig.as_ref().unwrap(), back.rig.as_ref().unwrap());
+    assert_eq!(a.skeleton.parents, b.skeleton.parents, "{id}: hierarchy");
+    for (j, (p, q)) in a.skeleton.positions.iter().zip(&b.skeleton.positions).enumerate() {
+        assert!(p.distance(*q) <= 1e-5 * size, "{id}: joint {j} moved {}", p.distance(*q) / size);
+    }
+    for (p, q) in original.mesh.positions.iter().zip(&back.mesh.positions) {
+        assert!(p.distance(*q) <= 1e-5 * size, "{id}: vertex moved");
+    }
+    let expected = a.skin.top_k(MAX_GLTF_INFLUENCES);
+    for v in 0..original.mesh.vertex_count() {
+        for joint in 0..a.skeleton.len() as u32 {
+            let (w, w2) = (expected.weight(v, joint), b.skin.weight(v, joint));
+            assert!((w - w2).abs() <= 1e-4, "{id}: vertex {v} joint {joint}: {w} vs {w2}");
+        }
+    }
+}
+
+#[test]
+fn glb_and_rignet_round_trips_preserve_the_rig() {
+    let dir = tempfile::tempdir().unwrap();
+    for (id, model) in load_all() {
+        let name = id.replace('/', "_");
+        let glb = dir.path().join(format!("{name}.glb"));
+        write_model(&model, &glb).unwrap();
+        assert_same_rig(&id, &model, &read_model(&glb).unwrap());
+
+        let txt = dir.path().join(format!("{name}_rig.txt"));
+        write_model(&model, &txt).unwrap();
+        let back = read_model(&txt).unwrap();
+        let single = model.skeleton().unwrap().with_single_root();
+        assert_eq!(back.skeleton().unwrap().parents, single.parents, "{id}: RigNet hierarchy");
+        let (lo, hi) = model.mesh.bounds().unwrap();
+        for (p, q) in single.positions.iter().zip(&back.skeleton().unwrap().positions) {
+            assert!(p.distance(*q) <= 1e-5 * (hi - lo).length(), "{id}: RigNet joint");
+        }
+        let (a, b) = (&model.rig.as_ref().unwrap().skin, &back.rig.as_ref().unwrap().skin);
+        for v in 0..model.mesh.vertex_count() {
+            for i in &a.influences[v] {
+                assert!((b.weight(v, i.joint) - i.weight).abs() <= 1e-4, "{id}: RigNet weight");
+            }
+        }
+    }
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Runs tests/js/check_glb.mjs (gltf-validator + three.js GLTFLoader) on `files`.
+fn check_with_js(files: &[PathBuf]) -> Vec<serde_json::Value> {
+    let js = workspace_root().join("tests/js");
+    assert!(
+        js.join("node_modules/gltf-validator").is_dir() && js.join("node_modules/three").is_dir(),
+        "run `npm ci --prefix tests/js` first (installs gltf-validator and three)"
+    );
+    let out = Command::new("node")
+        .arg(js.join("check_glb.mjs"))
+        .args(files)
+        .output()
+        .expect("node runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
+    let dir = tempfile::tempdir().unwrap();
+    let models = load_all();
+    let files: Vec<PathBuf> = models
+        .iter()
+        .map(|(id, model)| {
+            let path = dir.path().join(format!("{}.glb", id.replace('/', "_")));
+            write_model(model, &path).unwrap();
+            path
+        })
+        .collect();
+    let reports = check_with_js(&files);
+    assert_eq!(reports.len(), models.len());
+    for ((id, model), report) in models.iter().zip(&reports) {
+        assert_eq!(report["errors"], 0, "{id}: {}", report["messages"]);
+        assert_eq!(report["skinnedMeshes"], 1, "{id}: {report}");
+        assert_eq!(report["bones"], model.skeleton().unwrap().len(), "{id}");
+        assert_eq!(report["vertices"], model.mesh.vertex_count(), "{id}");
+    }
+}
