@@ -1,0 +1,71 @@
+//! Geodesic distances through the solid voxels of a [`VoxelGrid`]: multi-source Dijkstra over
+//! the 26-neighbourhood, with edge lengths 1, √2 and √3 voxels (times the voxel size).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::VoxelGrid;
+
+/// Distances (in model units) from `sources` (voxel index, initial distance) to every solid
+/// voxel; `f32::INFINITY` where unreachable or not solid. Non-solid sources are ignored.
+pub fn distances(grid: &VoxelGrid, sources: &[(usize, f32)]) -> Vec<f32> {
+    let mut dist = vec![f32::INFINITY; grid.cells.len()];
+    let mut heap = BinaryHeap::new();
+    for &(s, d) in sources {
+        if grid.is_solid(s) && d < dist[s] {
+            dist[s] = d;
+            heap.push((Reverse(OrdF32(d)), s));
+        }
+    }
+    let steps = neighbour_steps(grid.voxel);
+    let [nx, ny, nz] = grid.dims;
+    while let Some((Reverse(OrdF32(d)), i)) = heap.pop() {
+        if d > dist[i] {
+            continue;
+        }
+        let [x, y, z] = grid.coords(i);
+        for &(dx, dy, dz, len) in &steps {
+            let (x2, y2, z2) = (x as isize + dx, y as isize + dy, z as isize + dz);
+            if x2 < 0 || y2 < 0 || z2 < 0 || x2 >= nx as isize || y2 >= ny as isize || z2 >= nz as isize {
+                continue;
+            }
+            let j = grid.index([x2 as usize, y2 as usize, z2 as usize]);
+            if !grid.is_solid(j) {
+                continue;
+            }
+            let nd = d + len;
+            if nd < dist[j] {
+                dist[j] = nd;
+                heap.push((Reverse(OrdF32(nd)), j));
+            }
+        }
+    }
+    dist
+}
+
+/// The 26 neighbour offsets with their lengths.
+pub fn neighbour_steps(voxel: f32) -> Vec<(isize, isize, isize, f32)> {
+    let mut steps = Vec::with_capacity(26);
+    for dz in -1..=1isize {
+        for dy in -1..=1isize {
+            for dx in -1..=1isize {
+                let n = dx.abs() + dy.abs() + dz.abs();
+                if n > 0 {
+                    steps.push((dx, dy, dz, voxel * (n as f32).sqrt()));
+                }
+            }
+        }
+    }
+    steps
+}
+
+#[derive(Clone, Copy, PartialEq, PartialOrd)]
+struct OrdF32(f32);
+
+impl Eq for OrdF32 {}
+
+impl Ord for OrdF32 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}

@@ -1,0 +1,12 @@
+//! armo-tokens owns the skeleton token language of SPEC §4 (the paper's `[P1,J1,…,Pk,Jk]`):
+//! 256-bin quantisation of model-space coordinates, the joint [`Ordering`]s, [`tokenize`] and
+//! [`detokenize`], which snaps each parent triple to its nearest earlier joint and repairs or
+//! rejects malformed sequences with a reason, never a panic.
+
+mod quantize;
+mod sequence;
+mod vocab;
+
+pub use quantize::Quantizer;
+pub use sequence::{detokenize, joint_order, tokenize, Detokenized, DetokenizeError, Ordering, Strictness};
+pub use vocab::{Vocab, TOKENS_PER_JOINT};

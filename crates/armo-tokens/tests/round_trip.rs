@@ -1,0 +1,50 @@
+//! Property tests: tokenise → detokenise keeps every joint within half a bin and the tree intact.
+
+use armo_core::{Skeleton, Vec3};
+use armo_tokens::{detokenize, joint_order, tokenize, Ordering, Quantizer, Strictness, Vocab};
+use proptest::prelude::*;
+
+fn arb_skeleton() -> impl Strategy<Value = Skeleton> {
+    (2usize..60).prop_flat_map(|n| {
+        (
+            prop::collection::vec(prop::array::uniform3(-1.0f32..1.0), n),
+            prop::collection::vec(any::<prop::sample::Index>(), n),
+        )
+            .prop_map(|(points, parents)| Skeleton {
+                names: (0..points.len()).map(|i| format!("j{i}")).collect(),
+                positions: points.iter().map(|p| Vec3::from_array(*p)).collect(),
+                parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
+            })
+            // Two joints in one bin cell cannot be told apart by any tokenisation.
+            .prop_filter("distinct bins", |s| {
+                let q = Quantizer::default();
+                let cells: std::collections::HashSet<_> =
+                    s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect();
+                cells.len() == s.len()
+            })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn round_trip_within_half_a_bin(s in arb_skeleton(), which in 0..3usize) {
+        let ordering = [Ordering::DepthFirst, Ordering::BreadthFirst, Ordering::Spatial][which];
+        let q = Quantizer::default();
+        let tokens = tokenize(&s, ordering, q);
+        prop_assert_eq!(tokens.len(), 6 * s.len());
+        let back = detokenize(&tokens, Vocab::default(), q, Strictness::Reject).unwrap();
+        let order = joint_order(&s, ordering, q);
+        prop_assert_eq!(back.skeleton.len(), s.len());
+        let mut new_of = vec![0; s.len()];
+        for (k, &j) in order.iter().enumerate() {
+            new_of[j] = k;
+        }
+        for (k, &j) in order.iter().enumerate() {
+            let err = (back.skeleton.positions[k] - s.positions[j]).abs().max_element();
+            prop_assert!(err <= q.half_bin() + 1e-6, "joint moved {}", err);
+            prop_assert_eq!(back.skeleton.parents[k], s.parents[j].map(|p| new_of[p]));
+        }
+    }
+}
