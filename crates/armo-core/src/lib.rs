@@ -4,6 +4,7 @@
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 
+pub mod lbs;
 mod mesh;
 mod model;
 mod skeleton;

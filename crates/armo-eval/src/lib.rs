@@ -1,1 +1,15 @@
-//! x
+//! armo-eval owns how armo measures rigs, exactly as SPEC §2–3 fix it so numbers compare with
+//! RigNet, MagicArticulate, UniRig and ARMO: [`skeleton_metrics`] (IoU, precision, recall with
+//! RigNet's ray-cast tolerance and the fixed 0.05 variant; CD-J2J/J2B/B2B), [`skin_metrics`]
+//! (L1, influence precision/recall, LBS deformation error) and [`Table`], which averages them per
+//! category with failures counted apart.
+
+mod skeleton;
+mod skin;
+mod table;
+
+pub use skeleton::{
+    JointGraph, SkeletonMetrics, bone_samples, merge_close_joints, skeleton_metrics, tolerances,
+};
+pub use skin::{SkinMetrics, random_pose, skin_metrics};
+pub use table::{Row, Summary, Table};

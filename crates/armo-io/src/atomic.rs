@@ -39,4 +39,3 @@ pub fn write_atomic(
     tmp.persist(path).map_err(|e| err(e.error))?;
     Ok(())
 }
-

@@ -55,10 +55,16 @@ impl Format for Gltf {
 pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>) -> Result<Imported, String> {
     check_glb_header(bytes)?;
     let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
-    if base.is_none() && gltf.document.buffers().any(|b| matches!(b.source(), gltf::buffer::Source::Uri(u) if !u.starts_with("data:"))) {
+    if base.is_none()
+        && gltf
+            .document
+            .buffers()
+            .any(|b| matches!(b.source(), gltf::buffer::Source::Uri(u) if !u.starts_with("data:")))
+    {
         return Err("external buffers need a base folder".into());
     }
-    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| e.to_string())?;
+    let buffers =
+        gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| e.to_string())?;
     let buffers: Vec<&[u8]> = buffers.iter().map(|b| b.0.as_slice()).collect();
     build(&gltf.document, &buffers)
 }

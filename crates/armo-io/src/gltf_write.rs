@@ -252,7 +252,12 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
         let roots = skeleton.roots();
         let armature = b.root.push(json::Node {
             name: Some("armature".into()),
-            children: Some(roots.iter().map(|&r| json::Index::new(first_joint_node + r as u32)).collect()),
+            children: Some(
+                roots
+                    .iter()
+                    .map(|&r| json::Index::new(first_joint_node + r as u32))
+                    .collect(),
+            ),
             ..Default::default()
         });
         // Node indices shift by one when the mesh node is inserted at 0 below.
@@ -262,7 +267,9 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
             extensions: None,
             extras: Default::default(),
             inverse_bind_matrices: Some(ibm),
-            joints: (0..joint_count).map(|j| json::Index::new(first_joint_node + j as u32)).collect(),
+            joints: (0..joint_count)
+                .map(|j| json::Index::new(first_joint_node + j as u32))
+                .collect(),
             name: Some("armature".into()),
             skeleton: Some(armature),
         });

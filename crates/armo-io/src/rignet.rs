@@ -97,7 +97,11 @@ pub fn mesh_path_for(rig: &Path) -> PathBuf {
 }
 
 /// Parses RigNet rig text for a mesh of `vertex_count` vertices; warnings collect repairs.
-pub fn parse_rig(text: &str, vertex_count: usize, warnings: &mut Vec<String>) -> Result<Rig, String> {
+pub fn parse_rig(
+    text: &str,
+    vertex_count: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Rig, String> {
     let mut skeleton = Skeleton::default();
     let mut index: HashMap<&str, usize> = HashMap::new();
     let mut root = None;

@@ -1,1 +1,25 @@
-//! x
+//! armo-rig owns the step from a mesh to a skeleton. Every method implements
+//! [`SkeletonMethod`]; today that is the [`Geometric`] baseline (voxels, a geodesic level-set
+//! graph, simplification), the category-agnostic floor that learned methods must beat.
+//! Methods work in model space (SPEC §1) and return skeletons in the mesh's own space.
+
+mod geometric;
+
+use armo_core::{Mesh, Skeleton};
+use thiserror::Error;
+
+pub use geometric::Geometric;
+
+#[derive(Debug, Error)]
+pub enum RigError {
+    #[error("the mesh encloses no volume and has no surface to voxelise")]
+    NoVolume,
+    #[error("the mesh is empty")]
+    EmptyMesh,
+}
+
+/// A way to put a skeleton into a mesh.
+pub trait SkeletonMethod: Sync {
+    fn name(&self) -> &'static str;
+    fn skeleton(&self, mesh: &Mesh) -> Result<Skeleton, RigError>;
+}

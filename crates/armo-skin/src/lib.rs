@@ -1,1 +1,43 @@
-//! x
+//! armo-skin owns the step from a mesh and a skeleton to skin weights. Every method implements
+//! [`SkinningMethod`]: [`GeodesicVoxelBinding`] (Dionne & de Lasa 2013, the paper's and Maya's
+//! method, armo's default), and two baselines that show what it is worth: [`InverseDistance`]
+//! (top-4 of 1/d² to the bones, no geodesics) and [`NearestBone`] (rigid).
+//!
+//! Convention shared by all methods: joint `j` owns the bones from `j` to each of its children;
+//! a leaf joint owns a point at its own position. A vertex weighted to `j` moves with `j`'s
+//! rotation, which is what glTF and every engine do.
+
+mod bones;
+mod distance;
+mod gvb;
+
+use armo_core::{Mesh, Skeleton, Skin};
+use thiserror::Error;
+
+pub use bones::{Segment, owned_segments};
+pub use distance::{InverseDistance, NearestBone};
+pub use gvb::GeodesicVoxelBinding;
+
+#[derive(Debug, Error)]
+pub enum SkinningError {
+    #[error("the skeleton has no joints")]
+    NoJoints,
+    #[error("the mesh has no vertices")]
+    NoVertices,
+}
+
+/// A way to compute skin weights for a mesh bound to a skeleton (both in the same space).
+pub trait SkinningMethod: Sync {
+    fn name(&self) -> &'static str;
+    fn skin(&self, mesh: &Mesh, skeleton: &Skeleton) -> Result<Skin, SkinningError>;
+}
+
+fn check(mesh: &Mesh, skeleton: &Skeleton) -> Result<(), SkinningError> {
+    if skeleton.is_empty() {
+        return Err(SkinningError::NoJoints);
+    }
+    if mesh.positions.is_empty() {
+        return Err(SkinningError::NoVertices);
+    }
+    Ok(())
+}

@@ -8,5 +8,7 @@ mod sequence;
 mod vocab;
 
 pub use quantize::Quantizer;
-pub use sequence::{detokenize, joint_order, tokenize, Detokenized, DetokenizeError, Ordering, Strictness};
-pub use vocab::{Vocab, TOKENS_PER_JOINT};
+pub use sequence::{
+    DetokenizeError, Detokenized, Ordering, Strictness, detokenize, joint_order, tokenize,
+};
+pub use vocab::{TOKENS_PER_JOINT, Vocab};

@@ -1,7 +1,7 @@
 //! Property tests: tokenise → detokenise keeps every joint within half a bin and the tree intact.
 
 use armo_core::{Skeleton, Vec3};
-use armo_tokens::{detokenize, joint_order, tokenize, Ordering, Quantizer, Strictness, Vocab};
+use armo_tokens::{Ordering, Quantizer, Strictness, Vocab, detokenize, joint_order, tokenize};
 use proptest::prelude::*;
 
 fn arb_skeleton() -> impl Strategy<Value = Skeleton> {
@@ -13,13 +13,20 @@ fn arb_skeleton() -> impl Strategy<Value = Skeleton> {
             .prop_map(|(points, parents)| Skeleton {
                 names: (0..points.len()).map(|i| format!("j{i}")).collect(),
                 positions: points.iter().map(|p| Vec3::from_array(*p)).collect(),
-                parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
+                parents: parents
+                    .iter()
+                    .enumerate()
+                    .map(|(j, ix)| (j > 0).then(|| ix.index(j)))
+                    .collect(),
             })
             // Two joints in one bin cell cannot be told apart by any tokenisation.
             .prop_filter("distinct bins", |s| {
                 let q = Quantizer::default();
-                let cells: std::collections::HashSet<_> =
-                    s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect();
+                let cells: std::collections::HashSet<_> = s
+                    .positions
+                    .iter()
+                    .map(|p| p.to_array().map(|x| q.encode(x)))
+                    .collect();
                 cells.len() == s.len()
             })
     })

@@ -1,0 +1,75 @@
+//! Linear blend skinning: posing a skeleton by per-joint rotations and deforming a mesh with its
+//! weights. Used by the deformation metric (SPEC §3), pose augmentation and the viewer.
+
+use glam::{Affine3A, Quat, Vec3};
+
+use crate::{Skeleton, Skin};
+
+/// World transforms of every joint when joint `j` is rotated by `rotations[j]` about its own
+/// rest position, composed down the hierarchy: `G_j = G_parent · T(p_j) · R_j · T(-p_j)`.
+/// Requires a valid skeleton.
+pub fn pose_transforms(skeleton: &Skeleton, rotations: &[Quat]) -> Vec<Affine3A> {
+    let mut world = vec![Affine3A::IDENTITY; skeleton.len()];
+    for j in skeleton.topological_order() {
+        let p = skeleton.positions[j];
+        let local = Affine3A::from_translation(p)
+            * Affine3A::from_quat(rotations[j])
+            * Affine3A::from_translation(-p);
+        world[j] = match skeleton.parents[j] {
+            Some(parent) => world[parent] * local,
+            None => local,
+        };
+    }
+    world
+}
+
+/// `v' = Σ_j w_j · G_j · v`; vertices without weights stay where they are.
+pub fn deform(positions: &[Vec3], skin: &Skin, transforms: &[Affine3A]) -> Vec<Vec3> {
+    positions
+        .iter()
+        .zip(&skin.influences)
+        .map(|(&v, list)| {
+            if list.is_empty() {
+                return v;
+            }
+            list.iter()
+                .map(|i| transforms[i.joint as usize].transform_point3(v) * i.weight)
+                .sum()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Influence;
+
+    #[test]
+    fn rotating_the_middle_joint_bends_the_tip() {
+        let s = Skeleton {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            positions: vec![Vec3::ZERO, Vec3::Y, 2.0 * Vec3::Y],
+            parents: vec![None, Some(0), Some(1)],
+        };
+        let quarter = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+        let g = pose_transforms(&s, &[Quat::IDENTITY, quarter, Quat::IDENTITY]);
+        // The tip (at y=2) turns about (0,1,0) by 90° about z: to (-1, 1, 0).
+        assert!(
+            (g[2].transform_point3(s.positions[2]) - Vec3::new(-1.0, 1.0, 0.0)).length() < 1e-6
+        );
+        let skin = Skin {
+            influences: vec![vec![
+                Influence {
+                    joint: 1,
+                    weight: 0.5,
+                },
+                Influence {
+                    joint: 0,
+                    weight: 0.5,
+                },
+            ]],
+        };
+        let out = deform(&[2.0 * Vec3::Y], &skin, &g);
+        assert!((out[0] - Vec3::new(-0.5, 1.5, 0.0)).length() < 1e-6);
+    }
+}

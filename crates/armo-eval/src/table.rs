@@ -1,0 +1,172 @@
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::{SkeletonMetrics, SkinMetrics};
+
+/// One model's outcome: metrics, or `None` when the method produced nothing for it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub id: String,
+    pub category: String,
+    pub skeleton: Option<SkeletonMetrics>,
+    pub skin: Option<SkinMetrics>,
+    /// Why the model failed, when it did.
+    pub error: Option<String>,
+}
+
+/// Per-category and overall means (SPEC §2.6: a plain mean over models; failures are counted in
+/// their own column, never averaged in or dropped silently).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Table {
+    pub rows: Vec<Row>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Summary {
+    pub category: String,
+    pub models: usize,
+    pub failed: usize,
+    pub skeleton: Option<SkeletonMetrics>,
+    pub skin: Option<SkinMetrics>,
+}
+
+fn mean<T: Copy>(
+    items: &[T],
+    fields: impl Fn(&T) -> Vec<f64>,
+    build: impl Fn(&[f64]) -> T,
+) -> Option<T> {
+    let first = items.first()?;
+    let mut sums = vec![0.0; fields(first).len()];
+    for item in items {
+        for (s, v) in sums.iter_mut().zip(fields(item)) {
+            *s += v;
+        }
+    }
+    let means: Vec<f64> = sums.iter().map(|s| s / items.len() as f64).collect();
+    Some(build(&means))
+}
+
+fn skeleton_fields(m: &SkeletonMetrics) -> Vec<f64> {
+    vec![
+        m.iou,
+        m.precision,
+        m.recall,
+        m.iou_fixed,
+        m.precision_fixed,
+        m.recall_fixed,
+        m.cd_j2j,
+        m.cd_j2b,
+        m.cd_b2b,
+    ]
+}
+
+fn skin_fields(m: &SkinMetrics) -> Vec<f64> {
+    vec![m.l1, m.precision, m.recall, m.deformation, m.unweighted]
+}
+
+impl Table {
+    pub fn summaries(&self) -> Vec<Summary> {
+        let mut by_category: BTreeMap<&str, Vec<&Row>> = BTreeMap::new();
+        for row in &self.rows {
+            by_category.entry(&row.category).or_default().push(row);
+        }
+        let mut out: Vec<Summary> = by_category
+            .into_iter()
+            .map(|(c, rows)| summarize(c, &rows))
+            .collect();
+        let all: Vec<&Row> = self.rows.iter().collect();
+        out.push(summarize("overall", &all));
+        out
+    }
+
+    /// The paper's Table 1 layout (IoU, Prec., Rec., CD-J2J, CD-J2B, CD-B2B in %), as Markdown,
+    /// plus the fixed-tolerance columns.
+    pub fn skeleton_markdown(&self) -> String {
+        let mut s = String::from(
+            "| category | ok / all | failed | IoU | Prec. | Rec. | CD-J2J | CD-J2B | CD-B2B | IoU@0.05 | Prec.@0.05 | Rec.@0.05 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for sum in self.summaries() {
+            let _ = write!(
+                s,
+                "| {} | {}/{} | {} |",
+                sum.category,
+                sum.models - sum.failed,
+                sum.models,
+                sum.failed
+            );
+            match sum.skeleton {
+                Some(m) => {
+                    let f = skeleton_fields(&m);
+                    for i in [0, 1, 2, 6, 7, 8, 3, 4, 5] {
+                        let _ = write!(s, " {:.2} |", 100.0 * f[i]);
+                    }
+                }
+                None => s.push_str(" – | – | – | – | – | – | – | – | – |"),
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// SPEC §3 figures per category, as Markdown.
+    pub fn skin_markdown(&self) -> String {
+        let mut s = String::from(
+            "| category | ok / all | L1 | infl. prec. % | infl. rec. % | deform % | unweighted % |\n|---|---|---|---|---|---|---|\n",
+        );
+        for sum in self.summaries() {
+            let _ = write!(
+                s,
+                "| {} | {}/{} |",
+                sum.category,
+                sum.models - sum.failed,
+                sum.models
+            );
+            match sum.skin {
+                Some(m) => {
+                    let _ = write!(
+                        s,
+                        " {:.3} | {:.1} | {:.1} | {:.2} | {:.1} |",
+                        m.l1,
+                        100.0 * m.precision,
+                        100.0 * m.recall,
+                        100.0 * m.deformation,
+                        100.0 * m.unweighted
+                    );
+                }
+                None => s.push_str(" – | – | – | – | – |"),
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+fn summarize(category: &str, rows: &[&Row]) -> Summary {
+    let skeletons: Vec<SkeletonMetrics> = rows.iter().filter_map(|r| r.skeleton).collect();
+    let skins: Vec<SkinMetrics> = rows.iter().filter_map(|r| r.skin).collect();
+    Summary {
+        category: category.to_string(),
+        models: rows.len(),
+        failed: rows.iter().filter(|r| r.error.is_some()).count(),
+        skeleton: mean(&skeletons, skeleton_fields, |m| SkeletonMetrics {
+            iou: m[0],
+            precision: m[1],
+            recall: m[2],
+            iou_fixed: m[3],
+            precision_fixed: m[4],
+            recall_fixed: m[5],
+            cd_j2j: m[6],
+            cd_j2b: m[7],
+            cd_b2b: m[8],
+        }),
+        skin: mean(&skins, skin_fields, |m| SkinMetrics {
+            l1: m[0],
+            precision: m[1],
+            recall: m[2],
+            deformation: m[3],
+            unweighted: m[4],
+        }),
+    }
+}
