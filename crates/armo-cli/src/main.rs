@@ -23,6 +23,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    Rig(commands::rig::Args),
+    Skin(commands::skin::Args),
+    Eval(commands::eval::Args),
     Inspect(commands::inspect::Args),
     Convert(commands::convert::Args),
 }
@@ -43,6 +46,9 @@ fn main() -> ExitCode {
         .without_time()
         .init();
     let result = match cli.command {
+        Command::Rig(args) => commands::rig::run(args),
+        Command::Skin(args) => commands::skin::run(args),
+        Command::Eval(args) => commands::eval::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Convert(args) => commands::convert::run(args),
     };

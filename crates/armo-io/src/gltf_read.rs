@@ -13,6 +13,7 @@ use std::path::Path;
 
 use armo_core::{Influence, Mesh, Model, Rig, Skeleton, Skin, Vec3};
 use glam::Mat4;
+use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 
 use crate::{Format, Imported, IoError};
@@ -123,7 +124,8 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
         let joints: Vec<usize> = skin.joints().map(|j| joint_of_node[&j.index()]).collect();
         let ibms: Vec<Mat4> = match skin.inverse_bind_matrices() {
             Some(acc) => {
-                check_accessor(&acc, buffers).map_err(|e| format!("skin {}: {e}", skin.index()))?;
+                check_accessor(&acc, buffers, Dimensions::Mat4, &[DataType::F32])
+                    .map_err(|e| format!("skin {}: {e}", skin.index()))?;
                 let reader = skin.reader(|b| buffers.get(b.index()).copied());
                 reader
                     .read_inverse_bind_matrices()
@@ -266,11 +268,19 @@ impl MeshBuilder {
             ));
             return Ok(());
         }
-        for (_, acc) in primitive.attributes() {
-            check_accessor(&acc, buffers)?;
+        for (semantic, acc) in primitive.attributes() {
+            use gltf::Semantic as S;
+            let (dims, types): (Dimensions, &[DataType]) = match semantic {
+                S::Positions | S::Normals => (Dimensions::Vec3, &[DataType::F32]),
+                S::Joints(_) => (Dimensions::Vec4, &[DataType::U8, DataType::U16]),
+                S::Weights(_) => (Dimensions::Vec4, &[DataType::F32, DataType::U8, DataType::U16]),
+                _ => continue,
+            };
+            check_accessor(&acc, buffers, dims, types).map_err(|e| format!("{semantic:?}: {e}"))?;
         }
         if let Some(acc) = primitive.indices() {
-            check_accessor(&acc, buffers)?;
+            check_accessor(&acc, buffers, Dimensions::Scalar, &[DataType::U8, DataType::U16, DataType::U32])
+                .map_err(|e| format!("indices: {e}"))?;
         }
         let reader = primitive.reader(|b| buffers.get(b.index()).copied());
         let Some(positions) = reader.read_positions() else {
@@ -491,9 +501,23 @@ fn scene_nodes<'a>(
     out
 }
 
-/// The `gltf` reader indexes buffers without bounds checks; make sure every byte an accessor
-/// covers exists, so a truncated or corrupt file is an error, not a crash.
-fn check_accessor(acc: &gltf::Accessor, buffers: &[&[u8]]) -> Result<(), String> {
+/// The `gltf` reader indexes buffers without bounds checks and asserts element types; make sure
+/// an accessor has the type its use needs and every byte it covers exists, so a truncated or
+/// corrupt file is an error, not a crash.
+fn check_accessor(
+    acc: &gltf::Accessor,
+    buffers: &[&[u8]],
+    dims: Dimensions,
+    types: &[DataType],
+) -> Result<(), String> {
+    if acc.dimensions() != dims || !types.contains(&acc.data_type()) {
+        return Err(format!(
+            "accessor {} is {:?} {:?}; expected {dims:?} of {types:?}",
+            acc.index(),
+            acc.dimensions(),
+            acc.data_type()
+        ));
+    }
     if acc.sparse().is_some() {
         return Err(format!(
             "accessor {} is sparse, which armo does not read",

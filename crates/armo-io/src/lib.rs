@@ -27,7 +27,8 @@ use armo_core::Model;
 pub use atomic::write_atomic;
 pub use error::IoError;
 pub use gltf_write::{GlbOptions, glb_bytes};
-pub use rignet::{RIGNET_SUFFIX, rig_text};
+pub use gltf_read::gltf_from_bytes;
+pub use rignet::{RIGNET_SUFFIX, mesh_path_for, parse_rig, rig_text};
 
 /// A model as read from a file, with what the reader noticed but could repair.
 #[derive(Clone, Debug, Default)]

@@ -7,19 +7,25 @@ use serde::Deserialize;
 
 use crate::IoError;
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize)]
 pub struct ManifestEntry {
     pub id: String,
     /// Relative to the manifest's folder.
     pub file: String,
     pub category: String,
+    #[serde(default)]
     pub vertices: usize,
+    #[serde(default)]
     pub triangles: usize,
+    #[serde(default)]
     pub joints: usize,
     #[serde(default)]
     pub license: String,
     #[serde(default)]
     pub notes: String,
+    /// `train`/`test` in datasets built by armo; absent in a plain model folder.
+    #[serde(default)]
+    pub split: Option<String>,
 }
 
 #[derive(Clone, Debug)]

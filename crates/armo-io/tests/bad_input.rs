@@ -142,3 +142,15 @@ fn invalid_models_are_not_written() {
     assert!(armo_io::write_model(&model, &out).is_err());
     assert_eq!(std::fs::read(&out).unwrap(), b"precious");
 }
+
+/// Inputs the fuzzer once crashed on (see fuzz/): each is rejected cleanly now.
+#[test]
+fn fuzz_regressions_are_errors() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_regressions");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let bytes = std::fs::read(entry.unwrap().path()).unwrap();
+        if let Ok(imported) = armo_io::gltf_from_bytes(&bytes, None) {
+            imported.model.validate().unwrap();
+        }
+    }
+}

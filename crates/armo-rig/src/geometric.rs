@@ -69,7 +69,9 @@ impl SkeletonMethod for Geometric {
         self.prune_short_branches(&mut nodes);
         let mut tolerance = self.straightness;
         let mut kept = self.straighten(&nodes, tolerance);
-        while kept.iter().filter(|k| **k).count() > self.max_joints {
+        // Roots, leaves and branch points always stay, so past the model's size (2) a larger
+        // tolerance removes nothing more.
+        while kept.iter().filter(|k| **k).count() > self.max_joints && tolerance < 2.0 {
             tolerance *= 1.25;
             kept = self.straighten(&nodes, tolerance);
         }

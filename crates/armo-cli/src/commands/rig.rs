@@ -1,0 +1,91 @@
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use armo_pipeline::{rig, skeleton_method, skinning_method};
+use rayon::prelude::*;
+
+/// Rig meshes: put a skeleton inside and compute skin weights, ready to animate.
+///
+/// INPUT is a mesh file (.obj .glb .gltf .fbx .ply .stl; an existing rig in it is ignored) or a
+/// folder of them. The result opens in Blender, Godot, Unity and three.js.
+///
+/// Examples:
+///   armo rig dino.obj -o dino_rigged.glb
+///   armo rig meshes/ -o rigged/            (every mesh in the folder)
+///   armo rig dino.obj --skinning nearest-bone -o dino_rigid.glb
+#[derive(clap::Args)]
+pub struct Args {
+    /// A mesh file, or a folder of mesh files.
+    input: PathBuf,
+    /// Output file (.glb or RigNet .txt), or folder for a folder input. Default: INPUT's name
+    /// with `_rigged.glb`, beside it.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// How the skeleton is found. geometric: voxels and a geodesic level-set graph (no
+    /// learning, any shape).
+    #[arg(long, default_value = "geometric", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKELETON_METHODS))]
+    method: String,
+    /// How skin weights are computed. gvb: Geodesic Voxel Binding (what Maya does);
+    /// inverse-distance and nearest-bone are simpler baselines.
+    #[arg(long, default_value = "gvb", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
+    skinning: String,
+    /// Voxel resolution of GVB (voxels along the longest side).
+    #[arg(long)]
+    resolution: Option<usize>,
+}
+
+fn is_mesh(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("obj" | "glb" | "gltf" | "fbx" | "ply" | "stl"))
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let skeleton = skeleton_method(&args.method)?;
+    let skinning = skinning_method(&args.skinning, args.resolution)?;
+    let rig_file = |input: &Path, output: &Path| -> Result<()> {
+        let mesh = armo_io::read_model(input)?.mesh;
+        let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref()).with_context(|| format!("{}: rigging failed", input.display()))?;
+        armo_io::write_model(&model, output)?;
+        Ok(())
+    };
+    if !args.input.is_dir() {
+        let output = args.output.unwrap_or_else(|| {
+            let stem = args.input.file_stem().unwrap_or_default().to_string_lossy();
+            args.input.with_file_name(format!("{stem}_rigged.glb"))
+        });
+        rig_file(&args.input, &output)?;
+        let joints = armo_io::read_model(&output)?.skeleton().map_or(0, |s| s.len());
+        eprintln!("wrote {} ({joints} joints)", output.display());
+        return Ok(());
+    }
+    let Some(out_dir) = args.output else { bail!("rigging a folder needs -o OUTPUT_FOLDER") };
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("{}: cannot create", out_dir.display()))?;
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
+        .with_context(|| format!("{}: cannot list", args.input.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && is_mesh(p))
+        .collect();
+    inputs.sort();
+    if inputs.is_empty() {
+        bail!("{}: no mesh files", args.input.display());
+    }
+    let bar = super::progress(inputs.len(), "rigging");
+    let failures: Vec<String> = inputs
+        .par_iter()
+        .filter_map(|input| {
+            let stem = input.file_stem().unwrap_or_default().to_string_lossy();
+            let result = rig_file(input, &out_dir.join(format!("{stem}.glb")));
+            bar.inc(1);
+            result.err().map(|e| format!("{e:#}"))
+        })
+        .collect();
+    bar.finish_and_clear();
+    eprintln!("rigged {} of {} meshes into {}", inputs.len() - failures.len(), inputs.len(), out_dir.display());
+    for f in &failures {
+        eprintln!("failed: {f}");
+    }
+    if !failures.is_empty() {
+        bail!("{} meshes failed", failures.len());
+    }
+    Ok(())
+}

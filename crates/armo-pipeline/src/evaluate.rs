@@ -1,0 +1,134 @@
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context, Result};
+use armo_core::Model;
+use armo_eval::{skeleton_metrics, skin_metrics, Row, Table};
+use armo_io::manifest::{Manifest, ManifestEntry};
+use armo_rig::SkeletonMethod;
+use armo_skin::SkinningMethod;
+use rayon::prelude::*;
+
+/// The ground-truth models: a folder with `manifest.csv` (SPEC §6), or any folder of rigged
+/// files (category "uncategorized").
+pub struct GroundTruth {
+    pub manifest: Manifest,
+}
+
+impl GroundTruth {
+    pub fn open(dir: &Path, split: Option<&str>) -> Result<Self> {
+        let mut manifest = if dir.join("manifest.csv").is_file() || dir.is_file() {
+            Manifest::read(dir)?
+        } else {
+            scan(dir)?
+        };
+        if let Some(split) = split {
+            if manifest.entries.iter().all(|e| e.split.is_none()) {
+                bail!("{}: the manifest has no split column; --split needs a dataset", dir.display());
+            }
+            manifest.entries.retain(|e| e.split.as_deref() == Some(split));
+        }
+        if manifest.entries.is_empty() {
+            bail!("{}: no ground-truth models", dir.display());
+        }
+        Ok(Self { manifest })
+    }
+}
+
+/// Every rigged model file under `dir`.
+fn scan(dir: &Path) -> Result<Manifest> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).with_context(|| format!("{}: cannot list", d.display()))? {
+            let path = entry?.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if matches!(path.extension().and_then(|e| e.to_str()), Some("glb" | "gltf" | "fbx")) {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    let entries = files
+        .iter()
+        .map(|f| {
+            let file = f.strip_prefix(dir).unwrap_or(f).to_string_lossy().into_owned();
+            let id = Path::new(&file).with_extension("").to_string_lossy().into_owned();
+            ManifestEntry { id, file, category: "uncategorized".into(), ..ManifestEntry::default() }
+        })
+        .collect();
+    Ok(Manifest { dir: dir.to_owned(), entries })
+}
+
+/// What is being evaluated.
+pub enum EvalSource<'a> {
+    /// Rigged files in a folder, found by the GT file's relative path (any supported extension)
+    /// or as `ID_rig.txt`.
+    Predictions(PathBuf),
+    /// A method run on each GT mesh (its skeleton), and optionally a skinning method run on the
+    /// GT skeleton (its weights).
+    Methods { skeleton: Option<&'a dyn SkeletonMethod>, skinning: Option<&'a dyn SkinningMethod> },
+}
+
+fn prediction_path(dir: &Path, entry: &ManifestEntry) -> Option<PathBuf> {
+    let rel = Path::new(&entry.file);
+    let mut candidates: Vec<PathBuf> =
+        ["glb", "gltf", "fbx"].iter().map(|ext| dir.join(rel).with_extension(ext)).collect();
+    candidates.push(dir.join(format!("{}_rig.txt", entry.id)));
+    candidates.push(dir.join(rel.with_extension("txt")));
+    candidates.into_iter().find(|c| c.is_file())
+}
+
+fn evaluate_one(gt_dir: &Manifest, entry: &ManifestEntry, source: &EvalSource, with_skin: bool) -> Row {
+    let mut row = Row { id: entry.id.clone(), category: entry.category.clone(), skeleton: None, skin: None, error: None };
+    let result = (|| -> Result<()> {
+        let gt = armo_io::read_model(&gt_dir.path_of(entry))?;
+        let gt_rig = gt.rig.as_ref().ok_or_else(|| anyhow!("ground truth has no skeleton"))?;
+        match source {
+            EvalSource::Predictions(dir) => {
+                let path = prediction_path(dir, entry).ok_or_else(|| anyhow!("no prediction in {}", dir.display()))?;
+                let pred: Model = armo_io::read_model(&path)?;
+                let rig = pred.rig.as_ref().ok_or_else(|| anyhow!("{}: no skeleton", path.display()))?;
+                row.skeleton = Some(skeleton_metrics(&rig.skeleton, &gt_rig.skeleton, &gt.mesh));
+                if with_skin {
+                    if pred.mesh.vertex_count() != gt.mesh.vertex_count() || rig.skeleton.len() != gt_rig.skeleton.len() {
+                        bail!("{}: skin evaluation needs the GT mesh and skeleton", path.display());
+                    }
+                    row.skin = Some(skin_metrics(&rig.skin, &gt_rig.skin, &gt_rig.skeleton, &gt.mesh));
+                }
+            }
+            EvalSource::Methods { skeleton, skinning } => {
+                if let Some(method) = skeleton {
+                    let predicted = method.skeleton(&gt.mesh)?;
+                    row.skeleton = Some(skeleton_metrics(&predicted, &gt_rig.skeleton, &gt.mesh));
+                }
+                if let Some(method) = skinning {
+                    let weights = method.skin(&gt.mesh, &gt_rig.skeleton)?;
+                    row.skin = Some(skin_metrics(&weights, &gt_rig.skin, &gt_rig.skeleton, &gt.mesh));
+                }
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = result {
+        row.skeleton = None;
+        row.skin = None;
+        row.error = Some(format!("{e:#}"));
+    }
+    row
+}
+
+/// Evaluates `source` on every GT model (in parallel); `tick` is called once per model done.
+pub fn evaluate(gt: &GroundTruth, source: &EvalSource, with_skin: bool, tick: &(dyn Fn() + Sync)) -> Table {
+    let rows = gt
+        .manifest
+        .entries
+        .par_iter()
+        .map(|entry| {
+            let row = evaluate_one(&gt.manifest, entry, source, with_skin);
+            tick();
+            row
+        })
+        .collect();
+    Table { rows }
+}
