@@ -28,6 +28,7 @@ enum Command {
     Eval(commands::eval::Args),
     Inspect(commands::inspect::Args),
     Convert(commands::convert::Args),
+    Bench(commands::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,8 +40,7 @@ fn main() -> ExitCode {
     };
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("ARMO_LOG")
-                .unwrap_or_else(|_| level.into()),
+            tracing_subscriber::EnvFilter::try_from_env("ARMO_LOG").unwrap_or_else(|_| level.into()),
         )
         .with_writer(std::io::stderr)
         .without_time()
@@ -51,6 +51,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => commands::eval::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Convert(args) => commands::convert::run(args),
+        Command::Bench(args) => commands::bench::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,16 +4,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn armo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armo"))
-        .args(args)
-        .output()
-        .expect("armo runs")
+    Command::new(env!("CARGO_BIN_EXE_armo")).args(args).output().expect("armo runs")
 }
 
 fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name)
 }
 
 fn text(bytes: &[u8]) -> String {
@@ -43,11 +38,7 @@ fn inspect_reports_counts_as_text_and_json() {
 fn convert_between_formats() {
     let dir = tempfile::tempdir().unwrap();
     let glb = dir.path().join("dino.glb");
-    let out = armo(&[
-        "convert",
-        example("dino_rig.txt").to_str().unwrap(),
-        glb.to_str().unwrap(),
-    ]);
+    let out = armo(&["convert", example("dino_rig.txt").to_str().unwrap(), glb.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let back = armo(&["inspect", glb.to_str().unwrap(), "--json"]);
     let json: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
@@ -61,24 +52,13 @@ fn bad_input_fails_cleanly_without_touching_the_output() {
     let broken = dir.path().join("broken.glb");
     std::fs::write(&broken, b"glTF\x02\x00\x00\x00garbage").unwrap();
     let out_path = dir.path().join("out.glb");
-    let out = armo(&[
-        "convert",
-        broken.to_str().unwrap(),
-        out_path.to_str().unwrap(),
-    ]);
+    let out = armo(&["convert", broken.to_str().unwrap(), out_path.to_str().unwrap()]);
     assert!(!out.status.success());
     let stderr = text(&out.stderr);
-    assert!(
-        stderr.contains("broken.glb") && stderr.starts_with("error:"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("broken.glb") && stderr.starts_with("error:"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(!out_path.exists());
-    assert_eq!(
-        std::fs::read_dir(dir.path()).unwrap().count(),
-        1,
-        "no temp files left"
-    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temp files left");
 
     let unknown = armo(&["inspect", "model.blend"]);
     assert!(!unknown.status.success());
@@ -87,11 +67,7 @@ fn bad_input_fails_cleanly_without_touching_the_output() {
 
 #[test]
 fn every_command_has_help() {
-    for cmd in [
-        vec!["--help"],
-        vec!["inspect", "--help"],
-        vec!["convert", "--help"],
-    ] {
+    for cmd in [vec!["--help"], vec!["inspect", "--help"], vec!["convert", "--help"]] {
         let out = armo(&cmd);
         assert!(out.status.success());
         assert!(text(&out.stdout).contains("Usage"), "{cmd:?}");

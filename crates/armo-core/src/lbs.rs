@@ -32,9 +32,7 @@ pub fn deform(positions: &[Vec3], skin: &Skin, transforms: &[Affine3A]) -> Vec<V
             if list.is_empty() {
                 return v;
             }
-            list.iter()
-                .map(|i| transforms[i.joint as usize].transform_point3(v) * i.weight)
-                .sum()
+            list.iter().map(|i| transforms[i.joint as usize].transform_point3(v) * i.weight).sum()
         })
         .collect()
 }
@@ -54,20 +52,9 @@ mod tests {
         let quarter = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
         let g = pose_transforms(&s, &[Quat::IDENTITY, quarter, Quat::IDENTITY]);
         // The tip (at y=2) turns about (0,1,0) by 90° about z: to (-1, 1, 0).
-        assert!(
-            (g[2].transform_point3(s.positions[2]) - Vec3::new(-1.0, 1.0, 0.0)).length() < 1e-6
-        );
+        assert!((g[2].transform_point3(s.positions[2]) - Vec3::new(-1.0, 1.0, 0.0)).length() < 1e-6);
         let skin = Skin {
-            influences: vec![vec![
-                Influence {
-                    joint: 1,
-                    weight: 0.5,
-                },
-                Influence {
-                    joint: 0,
-                    weight: 0.5,
-                },
-            ]],
+            influences: vec![vec![Influence { joint: 1, weight: 0.5 }, Influence { joint: 0, weight: 0.5 }]],
         };
         let out = deform(&[2.0 * Vec3::Y], &skin, &g);
         assert!((out[0] - Vec3::new(-0.5, 1.5, 0.0)).length() < 1e-6);

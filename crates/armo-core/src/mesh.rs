@@ -19,11 +19,7 @@ pub enum MeshError {
     #[error("vertex {vertex} has a non-finite position {position:?}")]
     NonFinitePosition { vertex: usize, position: [f32; 3] },
     #[error("triangle {triangle} refers to vertex {index}, but the mesh has {count} vertices")]
-    IndexOutOfRange {
-        triangle: usize,
-        index: u32,
-        count: usize,
-    },
+    IndexOutOfRange { triangle: usize, index: u32, count: usize },
     #[error("the mesh has {positions} positions but {normals} normals")]
     NormalCount { positions: usize, normals: usize },
     #[error("vertex {vertex} has a non-finite normal")]
@@ -32,11 +28,7 @@ pub enum MeshError {
 
 impl Mesh {
     pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Self {
-        Self {
-            positions,
-            triangles,
-            normals: None,
-        }
+        Self { positions, triangles, normals: None }
     }
 
     pub fn vertex_count(&self) -> usize {
@@ -55,19 +47,12 @@ impl Mesh {
         let count = self.positions.len();
         for (triangle, tri) in self.triangles.iter().enumerate() {
             if let Some(&index) = tri.iter().find(|&&i| i as usize >= count) {
-                return Err(MeshError::IndexOutOfRange {
-                    triangle,
-                    index,
-                    count,
-                });
+                return Err(MeshError::IndexOutOfRange { triangle, index, count });
             }
         }
         if let Some(normals) = &self.normals {
             if normals.len() != count {
-                return Err(MeshError::NormalCount {
-                    positions: count,
-                    normals: normals.len(),
-                });
+                return Err(MeshError::NormalCount { positions: count, normals: normals.len() });
             }
             if let Some(vertex) = normals.iter().position(|n| !n.is_finite()) {
                 return Err(MeshError::NonFiniteNormal { vertex });
@@ -92,10 +77,7 @@ impl Mesh {
                 normals[i as usize] += n;
             }
         }
-        normals
-            .into_iter()
-            .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
-            .collect()
+        normals.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y)).collect()
     }
 
     /// Appends `other`, offsetting its triangle indices.
@@ -109,16 +91,11 @@ impl Mesh {
             _ => self.normals = None,
         }
         self.positions.extend_from_slice(&other.positions);
-        self.triangles
-            .extend(other.triangles.iter().map(|t| t.map(|i| i + offset)));
+        self.triangles.extend(other.triangles.iter().map(|t| t.map(|i| i + offset)));
     }
 }
 
 pub(crate) fn bounds_of(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
     let first = *points.first()?;
-    Some(
-        points
-            .iter()
-            .fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))),
-    )
+    Some(points.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))))
 }

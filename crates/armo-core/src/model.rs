@@ -35,8 +35,7 @@ impl Model {
         self.mesh.validate()?;
         if let Some(rig) = &self.rig {
             rig.skeleton.validate()?;
-            rig.skin
-                .validate(self.mesh.vertex_count(), rig.skeleton.len())?;
+            rig.skin.validate(self.mesh.vertex_count(), rig.skeleton.len())?;
         }
         Ok(())
     }

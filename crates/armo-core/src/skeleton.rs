@@ -20,20 +20,11 @@ pub enum SkeletonError {
     #[error("the skeleton has no joints")]
     Empty,
     #[error("the skeleton has {names} names, {positions} positions and {parents} parents")]
-    LengthMismatch {
-        names: usize,
-        positions: usize,
-        parents: usize,
-    },
+    LengthMismatch { names: usize, positions: usize, parents: usize },
     #[error("joint {joint} ({name}) has a non-finite position")]
     NonFinitePosition { joint: usize, name: String },
     #[error("joint {joint} ({name}) has parent {parent}, but there are {count} joints")]
-    ParentOutOfRange {
-        joint: usize,
-        name: String,
-        parent: usize,
-        count: usize,
-    },
+    ParentOutOfRange { joint: usize, name: String, parent: usize, count: usize },
     #[error("joint {joint} ({name}) is its own ancestor: the hierarchy has a cycle")]
     Cycle { joint: usize, name: String },
 }
@@ -62,20 +53,12 @@ impl Skeleton {
         for joint in 0..count {
             let name = || self.names[joint].clone();
             if !self.positions[joint].is_finite() {
-                return Err(SkeletonError::NonFinitePosition {
-                    joint,
-                    name: name(),
-                });
+                return Err(SkeletonError::NonFinitePosition { joint, name: name() });
             }
             if let Some(parent) = self.parents[joint]
                 && parent >= count
             {
-                return Err(SkeletonError::ParentOutOfRange {
-                    joint,
-                    name: name(),
-                    parent,
-                    count,
-                });
+                return Err(SkeletonError::ParentOutOfRange { joint, name: name(), parent, count });
             }
         }
         // Walking up from each joint must reach a root within `count` steps.
@@ -85,28 +68,20 @@ impl Skeleton {
                 match self.parents[current] {
                     None => break,
                     Some(p) if p == joint => {
-                        return Err(SkeletonError::Cycle {
-                            joint,
-                            name: self.names[joint].clone(),
-                        });
+                        return Err(SkeletonError::Cycle { joint, name: self.names[joint].clone() });
                     }
                     Some(p) => current = p,
                 }
             }
             if self.parents[current].is_some() {
-                return Err(SkeletonError::Cycle {
-                    joint,
-                    name: self.names[joint].clone(),
-                });
+                return Err(SkeletonError::Cycle { joint, name: self.names[joint].clone() });
             }
         }
         Ok(())
     }
 
     pub fn roots(&self) -> Vec<usize> {
-        (0..self.len())
-            .filter(|&j| self.parents[j].is_none())
-            .collect()
+        (0..self.len()).filter(|&j| self.parents[j].is_none()).collect()
     }
 
     pub fn children(&self) -> Vec<Vec<usize>> {
@@ -122,10 +97,7 @@ impl Skeleton {
     /// Number of joints on the longest root-to-leaf path (a lone root has depth 1). Requires a
     /// valid skeleton.
     pub fn depth(&self) -> usize {
-        (0..self.len())
-            .map(|j| self.ancestors(j).count() + 1)
-            .max()
-            .unwrap_or(0)
+        (0..self.len()).map(|j| self.ancestors(j).count() + 1).max().unwrap_or(0)
     }
 
     /// Parents of `joint`, nearest first.
@@ -135,10 +107,7 @@ impl Skeleton {
 
     /// The bones as `(parent, child)` joint index pairs.
     pub fn bones(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        self.parents
-            .iter()
-            .enumerate()
-            .filter_map(|(c, p)| p.map(|p| (p, c)))
+        self.parents.iter().enumerate().filter_map(|(c, p)| p.map(|p| (p, c)))
     }
 
     /// Joint indices ordered so every parent precedes its children (depth-first from each root in
@@ -162,17 +131,10 @@ impl Skeleton {
         if roots.len() <= 1 {
             return out;
         }
-        let tree_of: Vec<usize> = (0..self.len())
-            .map(|j| self.ancestors(j).last().unwrap_or(j))
-            .collect();
+        let tree_of: Vec<usize> = (0..self.len()).map(|j| self.ancestors(j).last().unwrap_or(j)).collect();
         let main = *roots
             .iter()
-            .max_by_key(|&&r| {
-                (
-                    tree_of.iter().filter(|&&t| t == r).count(),
-                    std::cmp::Reverse(r),
-                )
-            })
+            .max_by_key(|&&r| (tree_of.iter().filter(|&&t| t == r).count(), std::cmp::Reverse(r)))
             .expect("roots is non-empty");
         let main_joints: Vec<usize> = (0..self.len()).filter(|&j| tree_of[j] == main).collect();
         for &r in roots.iter().filter(|&&r| r != main) {
@@ -228,24 +190,15 @@ mod tests {
     #[test]
     fn detects_cycles_and_bad_parents() {
         assert!(chain(vec![None, Some(0), Some(1)]).validate().is_ok());
-        assert!(matches!(
-            chain(vec![None, Some(2), Some(1)]).validate(),
-            Err(SkeletonError::Cycle { .. })
-        ));
-        assert!(matches!(
-            chain(vec![Some(0)]).validate(),
-            Err(SkeletonError::Cycle { .. })
-        ));
+        assert!(matches!(chain(vec![None, Some(2), Some(1)]).validate(), Err(SkeletonError::Cycle { .. })));
+        assert!(matches!(chain(vec![Some(0)]).validate(), Err(SkeletonError::Cycle { .. })));
         assert!(matches!(
             chain(vec![None, Some(7)]).validate(),
             Err(SkeletonError::ParentOutOfRange { parent: 7, .. })
         ));
         let mut s = chain(vec![None]);
         s.positions[0].x = f32::NAN;
-        assert!(matches!(
-            s.validate(),
-            Err(SkeletonError::NonFinitePosition { .. })
-        ));
+        assert!(matches!(s.validate(), Err(SkeletonError::NonFinitePosition { .. })));
     }
 
     #[test]

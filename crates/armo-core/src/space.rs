@@ -14,10 +14,7 @@ pub struct Normalization {
 }
 
 impl Normalization {
-    pub const IDENTITY: Self = Self {
-        center: Vec3::ZERO,
-        scale: 1.0,
-    };
+    pub const IDENTITY: Self = Self { center: Vec3::ZERO, scale: 1.0 };
 
     /// The transform that centres `mesh`'s bounding box and makes its longest side `side`.
     /// A degenerate (point-like) mesh gets scale 1.
@@ -26,15 +23,8 @@ impl Normalization {
             return Self::IDENTITY;
         };
         let extent = (hi - lo).max_element();
-        let scale = if extent > f32::MIN_POSITIVE {
-            side / extent
-        } else {
-            1.0
-        };
-        Self {
-            center: (lo + hi) * 0.5,
-            scale,
-        }
+        let scale = if extent > f32::MIN_POSITIVE { side / extent } else { 1.0 };
+        Self { center: (lo + hi) * 0.5, scale }
     }
 
     /// SPEC §1 model space: longest side 2, the mesh inside [-1,1]³.
@@ -66,10 +56,7 @@ mod tests {
 
     #[test]
     fn fits_longest_side() {
-        let mesh = Mesh::new(
-            vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(4.0, 2.0, 1.0)],
-            vec![],
-        );
+        let mesh = Mesh::new(vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(4.0, 2.0, 1.0)], vec![]);
         let n = Normalization::model_space(&mesh);
         assert_eq!(n.apply(Vec3::new(4.0, 2.0, 1.0)), Vec3::new(1.0, 0.5, 0.25));
         assert_eq!(n.apply(Vec3::ZERO), Vec3::new(-1.0, -0.5, -0.25));

@@ -31,18 +31,10 @@ pub fn summarize(model: &Model) -> Summary {
         Some(rig) => {
             let s = &rig.skeleton;
             let roots: Vec<String> = s.roots().iter().map(|&r| s.names[r].clone()).collect();
-            let unused = rig
-                .skin
-                .joints_used(s.len())
-                .iter()
-                .filter(|u| !**u)
-                .count();
+            let unused = rig.skin.joints_used(s.len()).iter().filter(|u| !**u).count();
             let unweighted = rig.skin.unweighted_count();
             if roots.len() > 1 {
-                warnings.push(format!(
-                    "{} root joints (a forest, not one tree)",
-                    roots.len()
-                ));
+                warnings.push(format!("{} root joints (a forest, not one tree)", roots.len()));
             }
             if unweighted > 0 {
                 warnings.push(format!("{unweighted} vertices have no skin weight"));
@@ -50,14 +42,7 @@ pub fn summarize(model: &Model) -> Summary {
             if unused > 0 {
                 warnings.push(format!("{unused} joints influence no vertex"));
             }
-            (
-                s.len(),
-                roots,
-                s.depth(),
-                rig.skin.max_influences(),
-                unweighted,
-                unused,
-            )
+            (s.len(), roots, s.depth(), rig.skin.max_influences(), unweighted, unused)
         }
     };
     if mesh.triangles.is_empty() {
@@ -92,7 +77,5 @@ fn connected_components(model: &Model) -> usize {
         uf.union(t[0] as usize, t[1] as usize);
         uf.union(t[0] as usize, t[2] as usize);
     }
-    (0..mesh.vertex_count())
-        .filter(|&i| uf.find(i) == i)
-        .count()
+    (0..mesh.vertex_count()).filter(|&i| uf.find(i) == i).count()
 }

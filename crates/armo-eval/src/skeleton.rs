@@ -66,10 +66,7 @@ pub fn merge_close_joints(positions: &[Vec3], bones: &[(usize, usize)]) -> Joint
         .collect();
     merged.sort_unstable();
     merged.dedup();
-    JointGraph {
-        joints: sums.iter().map(|(s, c)| *s / *c).collect(),
-        bones: merged,
-    }
+    JointGraph { joints: sums.iter().map(|(s, c)| *s / *c).collect(), bones: merged }
 }
 
 /// SPEC §2.2: n = max(1, round(|c−p| / 0.005)) + 1 evenly spaced points per bone, both ends
@@ -84,26 +81,13 @@ pub fn bone_samples(graph: &JointGraph) -> Vec<Vec3> {
         let n = ((c - p).length() / SAMPLE_STEP).round().max(1.0) as usize;
         samples.extend((0..=n).map(|i| p + (c - p) * (i as f32 / n as f32)));
     }
-    samples.extend(
-        graph
-            .joints
-            .iter()
-            .zip(&touched)
-            .filter(|(_, t)| !**t)
-            .map(|(p, _)| *p),
-    );
+    samples.extend(graph.joints.iter().zip(&touched).filter(|(_, t)| !**t).map(|(p, _)| *p));
     samples
 }
 
 fn mean_nearest(from: &[Vec3], to: &[Vec3]) -> f64 {
-    let total: f64 = from
-        .iter()
-        .map(|p| {
-            to.iter()
-                .map(|q| p.distance(*q))
-                .fold(f32::INFINITY, f32::min) as f64
-        })
-        .sum();
+    let total: f64 =
+        from.iter().map(|p| to.iter().map(|q| p.distance(*q)).fold(f32::INFINITY, f32::min) as f64).sum();
     total / from.len() as f64
 }
 
@@ -161,12 +145,7 @@ fn assignment(pred: &[Vec3], gt: &[Vec3]) -> Vec<(usize, usize)> {
         kuhn_munkres_min(&m).1.into_iter().enumerate().collect()
     } else {
         let m = Matrix::from_fn(gt.len(), pred.len(), |(k, i)| cost(i, k));
-        kuhn_munkres_min(&m)
-            .1
-            .into_iter()
-            .enumerate()
-            .map(|(k, i)| (i, k))
-            .collect()
+        kuhn_munkres_min(&m).1.into_iter().enumerate().map(|(k, i)| (i, k)).collect()
     }
 }
 
@@ -179,16 +158,8 @@ fn nearest(p: Vec3, set: &[Vec3]) -> (usize, f32) {
 }
 
 /// IoU, precision, recall of SPEC §2.5 for one set of GT tolerances.
-fn matching_scores(
-    pred: &[Vec3],
-    gt: &[Vec3],
-    pairs: &[(usize, usize)],
-    tol: &[f32],
-) -> (f64, f64, f64) {
-    let matched = pairs
-        .iter()
-        .filter(|&&(i, k)| pred[i].distance(gt[k]) < tol[k])
-        .count();
+fn matching_scores(pred: &[Vec3], gt: &[Vec3], pairs: &[(usize, usize)], tol: &[f32]) -> (f64, f64, f64) {
+    let matched = pairs.iter().filter(|&&(i, k)| pred[i].distance(gt[k]) < tol[k]).count();
     let precise = pairs
         .iter()
         .filter(|&&(i, _)| {
@@ -196,16 +167,9 @@ fn matching_scores(
             d < tol[g]
         })
         .count();
-    let recalled = pairs
-        .iter()
-        .filter(|&&(_, k)| nearest(gt[k], pred).1 < tol[k])
-        .count();
+    let recalled = pairs.iter().filter(|&&(_, k)| nearest(gt[k], pred).1 < tol[k]).count();
     let total = (pred.len() + gt.len()) as f64;
-    (
-        2.0 * matched as f64 / total,
-        precise as f64 / pred.len() as f64,
-        recalled as f64 / gt.len() as f64,
-    )
+    (2.0 * matched as f64 / total, precise as f64 / pred.len() as f64, recalled as f64 / gt.len() as f64)
 }
 
 fn graph_in(space: &Normalization, skeleton: &Skeleton) -> JointGraph {
@@ -218,17 +182,13 @@ fn graph_in(space: &Normalization, skeleton: &Skeleton) -> JointGraph {
 pub fn skeleton_metrics(pred: &Skeleton, gt: &Skeleton, gt_mesh: &Mesh) -> SkeletonMetrics {
     let space = Normalization::eval_space(gt_mesh);
     let (p, g) = (graph_in(&space, pred), graph_in(&space, gt));
-    let mesh = Mesh::new(
-        space.apply_all(&gt_mesh.positions),
-        gt_mesh.triangles.clone(),
-    );
+    let mesh = Mesh::new(space.apply_all(&gt_mesh.positions), gt_mesh.triangles.clone());
     let surface = SurfaceQuery::new(&mesh);
     let tol = tolerances(&g, surface.as_ref());
     let fixed = vec![FIXED_TOLERANCE; g.joints.len()];
     let pairs = assignment(&p.joints, &g.joints);
     let (iou, precision, recall) = matching_scores(&p.joints, &g.joints, &pairs, &tol);
-    let (iou_fixed, precision_fixed, recall_fixed) =
-        matching_scores(&p.joints, &g.joints, &pairs, &fixed);
+    let (iou_fixed, precision_fixed, recall_fixed) = matching_scores(&p.joints, &g.joints, &pairs, &fixed);
     let (sp, sg) = (bone_samples(&p), bone_samples(&g));
     SkeletonMetrics {
         iou,
@@ -248,21 +208,14 @@ mod tests {
     use super::*;
 
     fn graph(joints: &[[f32; 3]], bones: &[(usize, usize)]) -> JointGraph {
-        JointGraph {
-            joints: joints.iter().map(|p| Vec3::from_array(*p)).collect(),
-            bones: bones.to_vec(),
-        }
+        JointGraph { joints: joints.iter().map(|p| Vec3::from_array(*p)).collect(), bones: bones.to_vec() }
     }
 
     #[test]
     fn merging_by_hand() {
         // 0 and 1 are 0.002 apart (merged, mean at x=0.001); 2 is 0.1 away.
         let g = merge_close_joints(
-            &[
-                Vec3::ZERO,
-                Vec3::new(0.002, 0.0, 0.0),
-                Vec3::new(0.1, 0.0, 0.0),
-            ],
+            &[Vec3::ZERO, Vec3::new(0.002, 0.0, 0.0), Vec3::new(0.1, 0.0, 0.0)],
             &[(0, 1), (1, 2)],
         );
         assert_eq!(g.joints.len(), 2);
@@ -274,19 +227,13 @@ mod tests {
     fn bone_samples_by_hand() {
         // A bone of length 0.0124: n = round(2.48) = 2 → 3 samples at 0, 0.0062, 0.0124; plus an
         // isolated joint.
-        let g = graph(
-            &[[0.0, 0.0, 0.0], [0.0124, 0.0, 0.0], [5.0, 0.0, 0.0]],
-            &[(0, 1)],
-        );
+        let g = graph(&[[0.0, 0.0, 0.0], [0.0124, 0.0, 0.0], [5.0, 0.0, 0.0]], &[(0, 1)]);
         let s = bone_samples(&g);
         assert_eq!(s.len(), 4);
         assert!((s[1].x - 0.0062).abs() < 1e-7);
         assert_eq!(s[3], Vec3::new(5.0, 0.0, 0.0));
         // A bone shorter than one step still gets both ends.
-        assert_eq!(
-            bone_samples(&graph(&[[0.0; 3], [0.001, 0.0, 0.0]], &[(0, 1)])).len(),
-            2
-        );
+        assert_eq!(bone_samples(&graph(&[[0.0; 3], [0.001, 0.0, 0.0]], &[(0, 1)])).len(), 2);
     }
 
     #[test]
@@ -301,11 +248,7 @@ mod tests {
     fn matching_by_hand() {
         // GT at 0 and 1 (tolerance 0.1 each); predictions at 0.05, 0.5 and 0.98.
         let gt = [Vec3::ZERO, Vec3::X];
-        let pred = [
-            Vec3::new(0.05, 0.0, 0.0),
-            Vec3::new(0.5, 0.0, 0.0),
-            Vec3::new(0.98, 0.0, 0.0),
-        ];
+        let pred = [Vec3::new(0.05, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0), Vec3::new(0.98, 0.0, 0.0)];
         let pairs = assignment(&pred, &gt);
         let mut sorted = pairs.clone();
         sorted.sort();

@@ -41,11 +41,7 @@ pub fn random_pose(joints: usize, seed: u64) -> Vec<Quat> {
 }
 
 fn influence_set(skin: &Skin, v: usize) -> Vec<u32> {
-    skin.influences[v]
-        .iter()
-        .filter(|i| i.weight >= INFLUENCE_THRESHOLD)
-        .map(|i| i.joint)
-        .collect()
+    skin.influences[v].iter().filter(|i| i.weight >= INFLUENCE_THRESHOLD).map(|i| i.joint).collect()
 }
 
 /// All skinning metrics of `pred` against `gt` on the same vertices, both bound to `skeleton`.
@@ -54,15 +50,9 @@ pub fn skin_metrics(pred: &Skin, gt: &Skin, skeleton: &Skeleton, mesh: &Mesh) ->
     let mut l1 = 0.0f64;
     let (mut precision, mut recall) = (0.0f64, 0.0f64);
     for v in 0..n {
-        let joints: std::collections::BTreeSet<u32> = pred.influences[v]
-            .iter()
-            .chain(&gt.influences[v])
-            .map(|i| i.joint)
-            .collect();
-        l1 += joints
-            .iter()
-            .map(|&j| (pred.weight(v, j) - gt.weight(v, j)).abs() as f64)
-            .sum::<f64>();
+        let joints: std::collections::BTreeSet<u32> =
+            pred.influences[v].iter().chain(&gt.influences[v]).map(|i| i.joint).collect();
+        l1 += joints.iter().map(|&j| (pred.weight(v, j) - gt.weight(v, j)).abs() as f64).sum::<f64>();
         let (a, b) = (influence_set(pred, v), influence_set(gt, v));
         let common = a.iter().filter(|j| b.contains(j)).count() as f64;
         // An empty set matches nothing; it scores 0 (not skipped), so leaving vertices
@@ -76,23 +66,12 @@ pub fn skin_metrics(pred: &Skin, gt: &Skin, skeleton: &Skeleton, mesh: &Mesh) ->
     }
     let space = Normalization::eval_space(mesh);
     let rest = space.apply_all(&mesh.positions);
-    let bones = Skeleton {
-        positions: space.apply_all(&skeleton.positions),
-        ..skeleton.clone()
-    };
+    let bones = Skeleton { positions: space.apply_all(&skeleton.positions), ..skeleton.clone() };
     let mut deformation = 0.0f64;
     for seed in 0..POSES {
         let transforms = pose_transforms(&bones, &random_pose(bones.len(), seed));
-        let (a, b) = (
-            deform(&rest, pred, &transforms),
-            deform(&rest, gt, &transforms),
-        );
-        deformation += a
-            .iter()
-            .zip(&b)
-            .map(|(p, q)| p.distance(*q) as f64)
-            .sum::<f64>()
-            / n as f64;
+        let (a, b) = (deform(&rest, pred, &transforms), deform(&rest, gt, &transforms));
+        deformation += a.iter().zip(&b).map(|(p, q)| p.distance(*q) as f64).sum::<f64>() / n as f64;
     }
     SkinMetrics {
         l1: l1 / n as f64,
@@ -113,21 +92,11 @@ mod tests {
         let model = armo_testkit::rigged_tube(1.0, 3, 2);
         let rig = model.rig.as_ref().unwrap();
         let same = skin_metrics(&rig.skin, &rig.skin, &rig.skeleton, &model.mesh);
-        assert_eq!(
-            (same.l1, same.precision, same.recall, same.deformation),
-            (0.0, 1.0, 1.0, 0.0)
-        );
+        assert_eq!((same.l1, same.precision, same.recall, same.deformation), (0.0, 1.0, 1.0, 0.0));
         // Rings at y = 0, 0.5, 1 → GT weights (1,0), (0.5,0.5), (0,1). Predict everything on
         // joint 0: L1 per ring 0, 1, 2 → mean 1; precision 1, 1, 0 → 2/3; recall 1, 0.5, 0 → 1/2.
-        let all_root = Skin {
-            influences: vec![
-                vec![Influence {
-                    joint: 0,
-                    weight: 1.0
-                }];
-                model.mesh.vertex_count()
-            ],
-        };
+        let all_root =
+            Skin { influences: vec![vec![Influence { joint: 0, weight: 1.0 }]; model.mesh.vertex_count()] };
         let m = skin_metrics(&all_root, &rig.skin, &rig.skeleton, &model.mesh);
         assert!((m.l1 - 1.0).abs() < 1e-6, "{m:?}");
         assert!((m.precision - 2.0 / 3.0).abs() < 1e-6);

@@ -32,11 +32,7 @@ pub struct Summary {
     pub skin: Option<SkinMetrics>,
 }
 
-fn mean<T: Copy>(
-    items: &[T],
-    fields: impl Fn(&T) -> Vec<f64>,
-    build: impl Fn(&[f64]) -> T,
-) -> Option<T> {
+fn mean<T: Copy>(items: &[T], fields: impl Fn(&T) -> Vec<f64>, build: impl Fn(&[f64]) -> T) -> Option<T> {
     let first = items.first()?;
     let mut sums = vec![0.0; fields(first).len()];
     for item in items {
@@ -72,10 +68,7 @@ impl Table {
         for row in &self.rows {
             by_category.entry(&row.category).or_default().push(row);
         }
-        let mut out: Vec<Summary> = by_category
-            .into_iter()
-            .map(|(c, rows)| summarize(c, &rows))
-            .collect();
+        let mut out: Vec<Summary> = by_category.into_iter().map(|(c, rows)| summarize(c, &rows)).collect();
         let all: Vec<&Row> = self.rows.iter().collect();
         out.push(summarize("overall", &all));
         out
@@ -116,13 +109,7 @@ impl Table {
             "| category | ok / all | L1 | infl. prec. % | infl. rec. % | deform % | unweighted % |\n|---|---|---|---|---|---|---|\n",
         );
         for sum in self.summaries() {
-            let _ = write!(
-                s,
-                "| {} | {}/{} |",
-                sum.category,
-                sum.models - sum.failed,
-                sum.models
-            );
+            let _ = write!(s, "| {} | {}/{} |", sum.category, sum.models - sum.failed, sum.models);
             match sum.skin {
                 Some(m) => {
                     let _ = write!(

@@ -40,21 +40,13 @@ mod tests {
     #[test]
     fn overlap_cases() {
         let half = Vec3::splat(0.5);
-        let tri = [
-            Vec3::new(-2.0, 0.0, -2.0),
-            Vec3::new(2.0, 0.0, -2.0),
-            Vec3::new(0.0, 0.0, 2.0),
-        ];
+        let tri = [Vec3::new(-2.0, 0.0, -2.0), Vec3::new(2.0, 0.0, -2.0), Vec3::new(0.0, 0.0, 2.0)];
         assert!(triangle_overlaps_box(Vec3::ZERO, half, tri));
         assert!(!triangle_overlaps_box(Vec3::new(0.0, 0.6, 0.0), half, tri));
         assert!(triangle_overlaps_box(Vec3::new(0.0, 0.4, 0.0), half, tri));
         // Diagonal plane near the box corner: only the edge-cross axes separate it.
-        let far = [
-            Vec3::new(1.2, 0.0, 0.0),
-            Vec3::new(0.0, 1.2, 0.0),
-            Vec3::new(0.0, 0.0, 1.2),
-        ]
-        .map(|p| p + Vec3::splat(0.5));
+        let far = [Vec3::new(1.2, 0.0, 0.0), Vec3::new(0.0, 1.2, 0.0), Vec3::new(0.0, 0.0, 1.2)]
+            .map(|p| p + Vec3::splat(0.5));
         assert!(!triangle_overlaps_box(Vec3::ZERO, half, far));
     }
 }

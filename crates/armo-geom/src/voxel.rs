@@ -38,23 +38,13 @@ impl VoxelGrid {
         let (lo, hi) = mesh.bounds().unwrap_or((Vec3::ZERO, Vec3::ONE));
         let extent = (hi - lo).max_element().max(1e-6);
         let voxel = extent / resolution as f32;
-        let dims = ((hi - lo) / voxel)
-            .to_array()
-            .map(|d| d.ceil() as usize + 2);
+        let dims = ((hi - lo) / voxel).to_array().map(|d| d.ceil() as usize + 2);
         // Centre the grid on the box so a mirror-symmetric mesh gets a mirror-symmetric grid.
         let span = Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32) * voxel;
         let origin = (lo + hi) * 0.5 - span * 0.5;
-        let mut grid = Self {
-            dims,
-            origin,
-            voxel,
-            cells: vec![Cell::Outside; dims[0] * dims[1] * dims[2]],
-        };
-        let triangles: Vec<[Vec3; 3]> = mesh
-            .triangles
-            .iter()
-            .map(|t| t.map(|i| mesh.positions[i as usize]))
-            .collect();
+        let mut grid = Self { dims, origin, voxel, cells: vec![Cell::Outside; dims[0] * dims[1] * dims[2]] };
+        let triangles: Vec<[Vec3; 3]> =
+            mesh.triangles.iter().map(|t| t.map(|i| mesh.positions[i as usize])).collect();
         let votes = grid.interior_votes(&triangles);
         for (cell, v) in grid.cells.iter_mut().zip(votes) {
             if v >= 4 {
@@ -190,23 +180,18 @@ impl VoxelGrid {
 /// Where the line {b = ub, c = uc} crosses the triangle (points as [axis, b, c]): the axis
 /// coordinate and the orientation sign of the projected triangle.
 fn column_hit(p: &[[f32; 3]; 3], ub: f32, uc: f32) -> Option<(f32, i8)> {
-    let area =
-        (p[1][1] - p[0][1]) * (p[2][2] - p[0][2]) - (p[2][1] - p[0][1]) * (p[1][2] - p[0][2]);
+    let area = (p[1][1] - p[0][1]) * (p[2][2] - p[0][2]) - (p[2][1] - p[0][1]) * (p[1][2] - p[0][2]);
     if area.abs() < 1e-20 {
         return None;
     }
-    let edge =
-        |a: &[f32; 3], bb: &[f32; 3]| (bb[1] - a[1]) * (uc - a[2]) - (ub - a[1]) * (bb[2] - a[2]);
+    let edge = |a: &[f32; 3], bb: &[f32; 3]| (bb[1] - a[1]) * (uc - a[2]) - (ub - a[1]) * (bb[2] - a[2]);
     let w0 = edge(&p[1], &p[2]) / area;
     let w1 = edge(&p[2], &p[0]) / area;
     let w2 = 1.0 - w0 - w1;
     if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
         return None;
     }
-    Some((
-        w0 * p[0][0] + w1 * p[1][0] + w2 * p[2][0],
-        if area > 0.0 { 1 } else { -1 },
-    ))
+    Some((w0 * p[0][0] + w1 * p[1][0] + w2 * p[2][0], if area > 0.0 { 1 } else { -1 }))
 }
 
 #[cfg(test)]
@@ -216,27 +201,11 @@ mod tests {
     /// A closed axis-aligned box mesh from `lo` to `hi`, outward-facing.
     fn cube(lo: Vec3, hi: Vec3) -> Mesh {
         let p = |x: bool, y: bool, z: bool| {
-            Vec3::new(
-                if x { hi.x } else { lo.x },
-                if y { hi.y } else { lo.y },
-                if z { hi.z } else { lo.z },
-            )
+            Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z })
         };
-        let positions: Vec<Vec3> = (0..8)
-            .map(|i| p(i & 1 != 0, i & 2 != 0, i & 4 != 0))
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let triangles = quads
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .collect();
+        let positions: Vec<Vec3> = (0..8).map(|i| p(i & 1 != 0, i & 2 != 0, i & 4 != 0)).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
         Mesh::new(positions, triangles)
     }
 
@@ -254,11 +223,7 @@ mod tests {
         two.append(&cube(Vec3::splat(0.5), Vec3::splat(1.5)));
         let grid = VoxelGrid::solid(&two, 12);
         let overlap = grid.index(grid.voxel_of(Vec3::splat(0.75)));
-        assert_eq!(
-            grid.cells[overlap],
-            Cell::Interior,
-            "parity would empty the overlap"
-        );
+        assert_eq!(grid.cells[overlap], Cell::Interior, "parity would empty the overlap");
     }
 
     #[test]

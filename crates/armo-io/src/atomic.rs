@@ -15,11 +15,7 @@ pub fn write_atomic(
         _ => Path::new("."),
     };
     let err = |e| IoError::io(path, e);
-    let tmp = tempfile::Builder::new()
-        .prefix(".armo-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(err)?;
+    let tmp = tempfile::Builder::new().prefix(".armo-").suffix(".tmp").tempfile_in(dir).map_err(err)?;
     {
         let mut writer = BufWriter::new(tmp.as_file());
         fill(&mut writer).map_err(err)?;

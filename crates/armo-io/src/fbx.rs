@@ -50,9 +50,7 @@ fn build(scene: &ufbx::Scene) -> Imported {
     let mut bind_of_node: HashMap<u32, Vec3> = HashMap::new();
     for cluster in scene.skin_clusters.iter() {
         if let Some(bone) = &cluster.bone_node {
-            bind_of_node
-                .entry(bone.element.typed_id)
-                .or_insert_with(|| translation(&cluster.bind_to_world));
+            bind_of_node.entry(bone.element.typed_id).or_insert_with(|| translation(&cluster.bind_to_world));
         }
     }
     let joint_nodes: Vec<&ufbx::Node> = scene
@@ -61,16 +59,10 @@ fn build(scene: &ufbx::Scene) -> Imported {
         .filter(|n| n.bone.is_some() || bind_of_node.contains_key(&n.element.typed_id))
         .map(|n| &**n)
         .collect();
-    let joint_of_node: HashMap<u32, usize> = joint_nodes
-        .iter()
-        .enumerate()
-        .map(|(j, n)| (n.element.typed_id, j))
-        .collect();
+    let joint_of_node: HashMap<u32, usize> =
+        joint_nodes.iter().enumerate().map(|(j, n)| (n.element.typed_id, j)).collect();
     let skeleton = Skeleton {
-        names: joint_nodes
-            .iter()
-            .map(|n| n.element.name.to_string())
-            .collect(),
+        names: joint_nodes.iter().map(|n| n.element.name.to_string()).collect(),
         positions: joint_nodes
             .iter()
             .map(|n| {
@@ -106,8 +98,7 @@ fn build(scene: &ufbx::Scene) -> Imported {
             .and_then(|s| s.clusters.first().map(|c| c.geometry_to_world))
             .unwrap_or(node.geometry_to_world);
         for &v in fbx_mesh.vertices.iter() {
-            mesh.positions
-                .push(v3(ufbx::transform_position(&to_world, v)));
+            mesh.positions.push(v3(ufbx::transform_position(&to_world, v)));
         }
         for (v, _) in fbx_mesh.vertices.iter().enumerate() {
             let mut list = Vec::new();
@@ -115,24 +106,14 @@ fn build(scene: &ufbx::Scene) -> Imported {
                 && let Some(sv) = skin.vertices.get(v)
             {
                 let start = sv.weight_begin as usize;
-                for w in skin
-                    .weights
-                    .iter()
-                    .skip(start)
-                    .take(sv.num_weights as usize)
-                {
+                for w in skin.weights.iter().skip(start).take(sv.num_weights as usize) {
                     let cluster = &skin.clusters[w.cluster_index as usize];
-                    let joint = cluster
-                        .bone_node
-                        .as_ref()
-                        .and_then(|b| joint_of_node.get(&b.element.typed_id));
+                    let joint =
+                        cluster.bone_node.as_ref().and_then(|b| joint_of_node.get(&b.element.typed_id));
                     if let Some(&joint) = joint
                         && w.weight > 0.0
                     {
-                        list.push(Influence {
-                            joint: joint as u32,
-                            weight: w.weight as f32,
-                        });
+                        list.push(Influence { joint: joint as u32, weight: w.weight as f32 });
                     }
                 }
                 let sum: f32 = list.iter().map(|i| i.weight).sum();
@@ -153,20 +134,13 @@ fn build(scene: &ufbx::Scene) -> Imported {
             let count = fbx_mesh.triangulate_face(&mut triangle, *face) as usize;
             for t in triangle[..3 * count].chunks_exact(3) {
                 let corner = |i: u32| fbx_mesh.vertex_indices[i as usize] + offset;
-                mesh.triangles
-                    .push([corner(t[0]), corner(t[1]), corner(t[2])]);
+                mesh.triangles.push([corner(t[0]), corner(t[1]), corner(t[2])]);
             }
         }
     }
     if mesh.positions.is_empty() {
         warnings.push("the FBX file holds no mesh".into());
     }
-    let rig = (!skeleton.is_empty()).then(|| Rig {
-        skeleton,
-        skin: Skin { influences },
-    });
-    Imported {
-        model: Model { mesh, rig },
-        warnings,
-    }
+    let rig = (!skeleton.is_empty()).then(|| Rig { skeleton, skin: Skin { influences } });
+    Imported { model: Model { mesh, rig }, warnings }
 }

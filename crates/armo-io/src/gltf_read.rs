@@ -36,16 +36,10 @@ impl Format for Gltf {
     }
 
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
-        let is_glb = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+        let is_glb = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
         if !is_glb {
             let what = "writing .gltf (write .glb instead)";
-            return Err(IoError::Unsupported {
-                path: path.to_owned(),
-                format: "glTF",
-                what,
-            });
+            return Err(IoError::Unsupported { path: path.to_owned(), format: "glTF", what });
         }
         crate::gltf_write::write_glb(model, path)
     }
@@ -64,8 +58,7 @@ pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>) -> Result<Imported, St
     {
         return Err("external buffers need a base folder".into());
     }
-    let buffers =
-        gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| e.to_string())?;
+    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| e.to_string())?;
     let buffers: Vec<&[u8]> = buffers.iter().map(|b| b.0.as_slice()).collect();
     build(&gltf.document, &buffers)
 }
@@ -81,10 +74,7 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
     }
     let declared = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes")) as usize;
     if declared < 20 || declared > bytes.len() {
-        return Err(format!(
-            "GLB header declares {declared} bytes, file has {}",
-            bytes.len()
-        ));
+        return Err(format!("GLB header declares {declared} bytes, file has {}", bytes.len()));
     }
     Ok(())
 }
@@ -142,11 +132,7 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
                 ibms.len()
             ));
         }
-        let skinning: Vec<Mat4> = skin
-            .joints()
-            .zip(&ibms)
-            .map(|(j, ibm)| world[j.index()] * *ibm)
-            .collect();
+        let skinning: Vec<Mat4> = skin.joints().zip(&ibms).map(|(j, ibm)| world[j.index()] * *ibm).collect();
         // The top joint: the one with the fewest node ancestors.
         let top = (0..joints.len())
             .min_by_key(|&k| ancestors(&parent, joint_nodes[joints[k]]).count())
@@ -161,35 +147,20 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
         }
         for (k, &j) in joints.iter().enumerate() {
             if bind[j].is_none() {
-                bind[j] = Some(if in_bind_pose {
-                    world[joint_nodes[j]]
-                } else {
-                    reference * ibms[k].inverse()
-                });
+                bind[j] =
+                    Some(if in_bind_pose { world[joint_nodes[j]] } else { reference * ibms[k].inverse() });
             }
         }
-        skins.push(SkinInfo {
-            joints,
-            skinning,
-            in_bind_pose,
-            reference,
-        });
+        skins.push(SkinInfo { joints, skinning, in_bind_pose, reference });
     }
 
     let skeleton = Skeleton {
         names: joint_nodes
             .iter()
             .enumerate()
-            .map(|(j, &n)| {
-                nodes[n]
-                    .name()
-                    .map_or_else(|| format!("joint{j}"), str::to_owned)
-            })
+            .map(|(j, &n)| nodes[n].name().map_or_else(|| format!("joint{j}"), str::to_owned))
             .collect(),
-        positions: bind
-            .iter()
-            .map(|m| m.unwrap_or(Mat4::IDENTITY).w_axis.truncate())
-            .collect(),
+        positions: bind.iter().map(|m| m.unwrap_or(Mat4::IDENTITY).w_axis.truncate()).collect(),
         parents: joint_nodes
             .iter()
             .map(|&n| ancestors(&parent, n).find_map(|a| joint_of_node.get(&a).copied()))
@@ -203,39 +174,19 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
         for primitive in mesh.primitives() {
             let label = format!("mesh {} primitive {}", mesh.index(), primitive.index());
             builder
-                .add(
-                    &primitive,
-                    buffers,
-                    world[node.index()],
-                    skin,
-                    &mut warnings,
-                )
+                .add(&primitive, buffers, world[node.index()], skin, &mut warnings)
                 .map_err(|e| format!("{label}: {e}"))?;
         }
     }
     if builder.unnormalized > 0 {
-        warnings.push(format!(
-            "{} vertices had weights not summing to 1; renormalised",
-            builder.unnormalized
-        ));
+        warnings
+            .push(format!("{} vertices had weights not summing to 1; renormalised", builder.unnormalized));
     }
     let normals = (!builder.missing_normals && builder.normals.len() == builder.positions.len())
         .then_some(builder.normals);
-    let mesh = Mesh {
-        positions: builder.positions,
-        triangles: builder.triangles,
-        normals,
-    };
-    let rig = (!skeleton.is_empty()).then(|| Rig {
-        skeleton,
-        skin: Skin {
-            influences: builder.influences,
-        },
-    });
-    Ok(Imported {
-        model: Model { mesh, rig },
-        warnings,
-    })
+    let mesh = Mesh { positions: builder.positions, triangles: builder.triangles, normals };
+    let rig = (!skeleton.is_empty()).then(|| Rig { skeleton, skin: Skin { influences: builder.influences } });
+    Ok(Imported { model: Model { mesh, rig }, warnings })
 }
 
 #[derive(Default)]
@@ -258,14 +209,8 @@ impl MeshBuilder {
         skin: Option<&SkinInfo>,
         warnings: &mut Vec<String>,
     ) -> Result<(), String> {
-        if !matches!(
-            primitive.mode(),
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
-            warnings.push(format!(
-                "skipped a {:?} primitive (not triangles)",
-                primitive.mode()
-            ));
+        if !matches!(primitive.mode(), Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            warnings.push(format!("skipped a {:?} primitive (not triangles)", primitive.mode()));
             return Ok(());
         }
         for (semantic, acc) in primitive.attributes() {
@@ -302,15 +247,8 @@ impl MeshBuilder {
         let mut influences: Vec<Vec<Influence>> = vec![Vec::new(); count];
         if let Some(skin) = skin {
             let mut set = 0;
-            while let (Some(joints), Some(weights)) =
-                (reader.read_joints(set), reader.read_weights(set))
-            {
-                for (v, (js, ws)) in joints
-                    .into_u16()
-                    .zip(weights.into_f32())
-                    .enumerate()
-                    .take(count)
-                {
+            while let (Some(joints), Some(weights)) = (reader.read_joints(set), reader.read_weights(set)) {
+                for (v, (js, ws)) in joints.into_u16().zip(weights.into_f32()).enumerate().take(count) {
                     for (&joint, &weight) in js.iter().zip(&ws) {
                         if weight == 0.0 {
                             continue;
@@ -327,10 +265,7 @@ impl MeshBuilder {
                         let list = &mut influences[v];
                         match list.iter_mut().find(|i| i.joint == joint as u32) {
                             Some(i) => i.weight += weight,
-                            None => list.push(Influence {
-                                joint: joint as u32,
-                                weight,
-                            }),
+                            None => list.push(Influence { joint: joint as u32, weight }),
                         }
                     }
                 }
@@ -356,8 +291,7 @@ impl MeshBuilder {
             self.positions.push(matrix.transform_point3(*p));
             if let Some(n) = normals.as_ref().and_then(|n| n.get(v)) {
                 let normal_matrix = glam::Mat3::from_mat4(matrix).inverse().transpose();
-                self.normals
-                    .push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
+                self.normals.push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
             }
             let global = list
                 .iter()
@@ -378,17 +312,12 @@ impl MeshBuilder {
         match primitive.mode() {
             Mode::Triangles => {
                 for t in indices.chunks_exact(3) {
-                    self.triangles
-                        .push([t[0] + offset, t[1] + offset, t[2] + offset]);
+                    self.triangles.push([t[0] + offset, t[1] + offset, t[2] + offset]);
                 }
             }
             Mode::TriangleStrip => {
                 for i in 2..indices.len() {
-                    let t = if i % 2 == 0 {
-                        [i - 2, i - 1, i]
-                    } else {
-                        [i - 1, i - 2, i]
-                    };
+                    let t = if i % 2 == 0 { [i - 2, i - 1, i] } else { [i - 1, i - 2, i] };
                     self.triangles.push(t.map(corners));
                 }
             }
@@ -403,21 +332,12 @@ impl MeshBuilder {
 }
 
 fn blend(skinning: &[Mat4], influences: &[Influence]) -> Mat4 {
-    influences.iter().fold(Mat4::ZERO, |acc, i| {
-        acc + skinning[i.joint as usize] * i.weight
-    })
+    influences.iter().fold(Mat4::ZERO, |acc, i| acc + skinning[i.joint as usize] * i.weight)
 }
 
 fn same_matrix(a: &Mat4, b: &Mat4) -> bool {
-    let scale = 1.0
-        + a.to_cols_array()
-            .iter()
-            .chain(&b.to_cols_array())
-            .fold(0.0f32, |m, x| m.max(x.abs()));
-    a.to_cols_array()
-        .iter()
-        .zip(b.to_cols_array())
-        .all(|(x, y)| (x - y).abs() <= 1e-4 * scale)
+    let scale = 1.0 + a.to_cols_array().iter().chain(&b.to_cols_array()).fold(0.0f32, |m, x| m.max(x.abs()));
+    a.to_cols_array().iter().zip(b.to_cols_array()).all(|(x, y)| (x - y).abs() <= 1e-4 * scale)
 }
 
 fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
@@ -431,9 +351,7 @@ fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
     }
     for start in 0..nodes.len() {
         if ancestors(&parent, start).take(nodes.len() + 1).count() > nodes.len() {
-            return Err(format!(
-                "node {start} is its own ancestor: the node hierarchy has a cycle"
-            ));
+            return Err(format!("node {start} is its own ancestor: the node hierarchy has a cycle"));
         }
     }
     Ok(parent)
@@ -445,10 +363,7 @@ fn ancestors(parent: &[Option<usize>], node: usize) -> impl Iterator<Item = usiz
 
 /// World matrices of all nodes; requires an acyclic `parent`.
 fn world_matrices(nodes: &[gltf::Node], parent: &[Option<usize>]) -> Vec<Mat4> {
-    let local: Vec<Mat4> = nodes
-        .iter()
-        .map(|n| Mat4::from_cols_array_2d(&n.transform().matrix()))
-        .collect();
+    let local: Vec<Mat4> = nodes.iter().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
     let mut world: Vec<Option<Mat4>> = vec![None; nodes.len()];
     for start in 0..nodes.len() {
         // Climb to the nearest computed ancestor, then come back down.
@@ -466,10 +381,7 @@ fn world_matrices(nodes: &[gltf::Node], parent: &[Option<usize>]) -> Vec<Mat4> {
             }
         }
     }
-    world
-        .into_iter()
-        .map(|m| m.unwrap_or(Mat4::IDENTITY))
-        .collect()
+    world.into_iter().map(|m| m.unwrap_or(Mat4::IDENTITY)).collect()
 }
 
 /// Nodes of the default scene (or the first scene, or every root node), depth-first.
@@ -480,11 +392,7 @@ fn scene_nodes<'a>(
 ) -> Vec<gltf::Node<'a>> {
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(scene) => scene.nodes().collect(),
-        None => nodes
-            .iter()
-            .filter(|n| parent[n.index()].is_none())
-            .cloned()
-            .collect(),
+        None => nodes.iter().filter(|n| parent[n.index()].is_none()).cloned().collect(),
     };
     let mut out = Vec::new();
     let mut stack: Vec<gltf::Node> = roots.into_iter().rev().collect();
@@ -519,10 +427,7 @@ fn check_accessor(
         ));
     }
     if acc.sparse().is_some() {
-        return Err(format!(
-            "accessor {} is sparse, which armo does not read",
-            acc.index()
-        ));
+        return Err(format!("accessor {} is sparse, which armo does not read", acc.index()));
     }
     let Some(view) = acc.view() else {
         return Ok(());
@@ -530,10 +435,7 @@ fn check_accessor(
     let buffer = buffers.get(view.buffer().index()).ok_or("missing buffer")?;
     let view_end = view.offset().checked_add(view.length());
     if view_end.is_none_or(|end| end > buffer.len()) {
-        return Err(format!(
-            "buffer view {} runs past the end of its buffer",
-            view.index()
-        ));
+        return Err(format!("buffer view {} runs past the end of its buffer", view.index()));
     }
     let elem = acc.size();
     let stride = view.stride().unwrap_or(elem).max(elem);

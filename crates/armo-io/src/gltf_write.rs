@@ -24,15 +24,12 @@ pub struct GlbOptions {
 
 impl Default for GlbOptions {
     fn default() -> Self {
-        Self {
-            generator: format!("armo {}", env!("CARGO_PKG_VERSION")),
-        }
+        Self { generator: format!("armo {}", env!("CARGO_PKG_VERSION")) }
     }
 }
 
 pub(crate) fn write_glb(model: &Model, path: &Path) -> Result<(), IoError> {
-    let bytes =
-        glb_bytes(model, &GlbOptions::default()).map_err(|m| IoError::parse(path, "GLB", m))?;
+    let bytes = glb_bytes(model, &GlbOptions::default()).map_err(|m| IoError::parse(path, "GLB", m))?;
     write_atomic(path, |w| w.write_all(&bytes))
 }
 
@@ -97,10 +94,7 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
     let n = mesh.vertex_count();
     let mut b = BinBuilder {
         root: json::Root {
-            asset: json::Asset {
-                generator: Some(options.generator.clone()),
-                ..Default::default()
-            },
+            asset: json::Asset { generator: Some(options.generator.clone()), ..Default::default() },
             ..Default::default()
         },
         bin: Vec::new(),
@@ -113,16 +107,10 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
         C::F32,
         T::Vec3,
         Some(Target::ArrayBuffer),
-        Some((
-            serde_json::json!(lo.to_array()),
-            serde_json::json!(hi.to_array()),
-        )),
+        Some((serde_json::json!(lo.to_array()), serde_json::json!(hi.to_array()))),
     );
     let normals: Vec<Vec3> = match &mesh.normals {
-        Some(given) => given
-            .iter()
-            .map(|v| v.try_normalize().unwrap_or(Vec3::Y))
-            .collect(),
+        Some(given) => given.iter().map(|v| v.try_normalize().unwrap_or(Vec3::Y)).collect(),
         None => mesh.compute_normals(),
     };
     let normals = b.accessor(
@@ -139,44 +127,22 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
 
     let flat: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
     let indices = if n <= u16::MAX as usize {
-        let data: Vec<u8> = flat
-            .iter()
-            .flat_map(|&i| (i as u16).to_le_bytes())
-            .collect();
-        b.accessor(
-            &data,
-            flat.len(),
-            C::U16,
-            T::Scalar,
-            Some(Target::ElementArrayBuffer),
-            None,
-        )
+        let data: Vec<u8> = flat.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
+        b.accessor(&data, flat.len(), C::U16, T::Scalar, Some(Target::ElementArrayBuffer), None)
     } else {
         let data: Vec<u8> = flat.iter().flat_map(|&i| i.to_le_bytes()).collect();
-        b.accessor(
-            &data,
-            flat.len(),
-            C::U32,
-            T::Scalar,
-            Some(Target::ElementArrayBuffer),
-            None,
-        )
+        b.accessor(&data, flat.len(), C::U32, T::Scalar, Some(Target::ElementArrayBuffer), None)
     };
 
-    let mut mesh_node = json::Node {
-        mesh: Some(json::Index::new(0)),
-        name: Some("mesh".into()),
-        ..Default::default()
-    };
+    let mut mesh_node =
+        json::Node { mesh: Some(json::Index::new(0)), name: Some("mesh".into()), ..Default::default() };
     let mut scene_nodes = vec![json::Index::new(0)];
 
     if let Some(rig) = &model.rig {
         let skeleton = &rig.skeleton;
         let joint_count = skeleton.len();
         if joint_count > u16::MAX as usize {
-            return Err(format!(
-                "{joint_count} joints do not fit glTF's 16-bit JOINTS_0"
-            ));
+            return Err(format!("{joint_count} joints do not fit glTF's 16-bit JOINTS_0"));
         }
         let mut joints_data = Vec::with_capacity(n * 8);
         let mut weights = Vec::with_capacity(n * 4);
@@ -199,31 +165,14 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
             weights.extend(slots.iter().map(|s| s.1));
         }
         let component = if joint_count <= 256 { C::U8 } else { C::U16 };
-        let joints = b.accessor(
-            &joints_data,
-            n,
-            component,
-            T::Vec4,
-            Some(Target::ArrayBuffer),
-            None,
-        );
-        let weights = b.accessor(
-            &f32_bytes(weights),
-            n,
-            C::F32,
-            T::Vec4,
-            Some(Target::ArrayBuffer),
-            None,
-        );
+        let joints = b.accessor(&joints_data, n, component, T::Vec4, Some(Target::ArrayBuffer), None);
+        let weights = b.accessor(&f32_bytes(weights), n, C::F32, T::Vec4, Some(Target::ArrayBuffer), None);
         attributes.insert(Valid(json::mesh::Semantic::Joints(0)), joints);
         attributes.insert(Valid(json::mesh::Semantic::Weights(0)), weights);
 
         // Joint worlds are pure translations, so each IBM is the opposite translation.
         let ibm = f32_bytes(
-            skeleton
-                .positions
-                .iter()
-                .flat_map(|p| glam::Mat4::from_translation(-*p).to_cols_array()),
+            skeleton.positions.iter().flat_map(|p| glam::Mat4::from_translation(-*p).to_cols_array()),
         );
         let ibm = b.accessor(&ibm, joint_count, C::F32, T::Mat4, None, None);
 
@@ -236,10 +185,8 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
                 Some(p) => skeleton.positions[j] - skeleton.positions[p],
                 None => skeleton.positions[j],
             };
-            let kids: Vec<json::Index<json::Node>> = children[j]
-                .iter()
-                .map(|&c| json::Index::new(first_joint_node + c as u32))
-                .collect();
+            let kids: Vec<json::Index<json::Node>> =
+                children[j].iter().map(|&c| json::Index::new(first_joint_node + c as u32)).collect();
             b.root.push(json::Node {
                 name: Some(names[j].clone()),
                 translation: Some(local.to_array()),
@@ -252,12 +199,7 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
         let roots = skeleton.roots();
         let armature = b.root.push(json::Node {
             name: Some("armature".into()),
-            children: Some(
-                roots
-                    .iter()
-                    .map(|&r| json::Index::new(first_joint_node + r as u32))
-                    .collect(),
-            ),
+            children: Some(roots.iter().map(|&r| json::Index::new(first_joint_node + r as u32)).collect()),
             ..Default::default()
         });
         // Node indices shift by one when the mesh node is inserted at 0 below.
@@ -267,9 +209,7 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
             extensions: None,
             extras: Default::default(),
             inverse_bind_matrices: Some(ibm),
-            joints: (0..joint_count)
-                .map(|j| json::Index::new(first_joint_node + j as u32))
-                .collect(),
+            joints: (0..joint_count).map(|j| json::Index::new(first_joint_node + j as u32)).collect(),
             name: Some("armature".into()),
             skeleton: Some(armature),
         });
@@ -313,11 +253,7 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
     });
     let json_bytes = b.root.to_vec().map_err(|e| e.to_string())?;
     let glb = gltf::binary::Glb {
-        header: gltf::binary::Header {
-            magic: *b"glTF",
-            version: 2,
-            length: 0,
-        },
+        header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
         json: json_bytes.into(),
         bin: Some(b.bin.into()),
     };
@@ -338,10 +274,6 @@ fn gltf_weights(top: &[Influence]) -> [(u32, f32); 4] {
 
 fn nearest_joint(p: Vec3, joints: &[Vec3]) -> u32 {
     (0..joints.len())
-        .min_by(|&a, &b| {
-            joints[a]
-                .distance_squared(p)
-                .total_cmp(&joints[b].distance_squared(p))
-        })
+        .min_by(|&a, &b| joints[a].distance_squared(p).total_cmp(&joints[b].distance_squared(p)))
         .unwrap_or(0) as u32
 }

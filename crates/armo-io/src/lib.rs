@@ -26,8 +26,8 @@ use armo_core::Model;
 
 pub use atomic::write_atomic;
 pub use error::IoError;
-pub use gltf_write::{GlbOptions, glb_bytes};
 pub use gltf_read::gltf_from_bytes;
+pub use gltf_write::{GlbOptions, glb_bytes};
 pub use rignet::{RIGNET_SUFFIX, mesh_path_for, parse_rig, rig_text};
 
 /// A model as read from a file, with what the reader noticed but could repair.
@@ -47,11 +47,7 @@ pub trait Format: Sync {
     /// Writes `model` to `path` (atomically). Formats that cannot be written say so.
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
         let _ = model;
-        Err(IoError::Unsupported {
-            path: path.to_owned(),
-            format: self.name(),
-            what: "writing",
-        })
+        Err(IoError::Unsupported { path: path.to_owned(), format: self.name(), what: "writing" })
     }
 }
 
@@ -69,31 +65,18 @@ pub fn formats() -> &'static [&'static dyn Format] {
 
 /// The format for `path`, chosen by its extension.
 pub fn format_for(path: &Path) -> Result<&'static dyn Format, IoError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     formats()
         .iter()
         .copied()
         .find(|f| f.extensions().contains(&ext.as_str()))
-        .ok_or_else(|| IoError::UnknownFormat {
-            path: path.to_owned(),
-            extension: ext,
-        })
+        .ok_or_else(|| IoError::UnknownFormat { path: path.to_owned(), extension: ext })
 }
 
 /// Reads and validates any supported file.
 pub fn import(path: &Path) -> Result<Imported, IoError> {
     let imported = format_for(path)?.read(path)?;
-    imported
-        .model
-        .validate()
-        .map_err(|source| IoError::Invalid {
-            path: path.to_owned(),
-            source,
-        })?;
+    imported.model.validate().map_err(|source| IoError::Invalid { path: path.to_owned(), source })?;
     Ok(imported)
 }
 
@@ -105,9 +88,6 @@ pub fn read_model(path: &Path) -> Result<Model, IoError> {
 /// Validates `model` and writes it in the format `path`'s extension names.
 pub fn write_model(model: &Model, path: &Path) -> Result<(), IoError> {
     let format = format_for(path)?;
-    model.validate().map_err(|source| IoError::Invalid {
-        path: path.to_owned(),
-        source,
-    })?;
+    model.validate().map_err(|source| IoError::Invalid { path: path.to_owned(), source })?;
     format.write(model, path)
 }

@@ -40,10 +40,7 @@ impl Manifest {
         let (dir, csv_path) = if path.is_dir() {
             (path.to_owned(), path.join("manifest.csv"))
         } else {
-            (
-                path.parent().unwrap_or(Path::new(".")).to_owned(),
-                path.to_owned(),
-            )
+            (path.parent().unwrap_or(Path::new(".")).to_owned(), path.to_owned())
         };
         let file = std::fs::File::open(&csv_path).map_err(|e| IoError::io(&csv_path, e))?;
         let entries = csv::Reader::from_reader(file)

@@ -25,10 +25,7 @@ impl Format for Obj {
     fn read(&self, path: &Path) -> Result<Imported, IoError> {
         let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
         let mesh = parse_obj(BufReader::new(file)).map_err(|m| IoError::parse(path, "OBJ", m))?;
-        Ok(Imported {
-            model: Model::unrigged(mesh),
-            warnings: Vec::new(),
-        })
+        Ok(Imported { model: Model::unrigged(mesh), warnings: Vec::new() })
     }
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
         write_atomic(path, |w| write_obj(&model.mesh, w))
@@ -71,8 +68,7 @@ pub(crate) fn parse_obj(reader: impl BufRead) -> Result<Mesh, String> {
                     })
                     .collect::<Result<_, _>>()?;
                 for k in 2..corners.len() {
-                    mesh.triangles
-                        .push([corners[0], corners[k - 1], corners[k]]);
+                    mesh.triangles.push([corners[0], corners[k - 1], corners[k]]);
                 }
             }
             _ => {}
@@ -110,11 +106,7 @@ impl Format for Ply {
             .read_ply(&mut BufReader::new(file))
             .map_err(|e| fail(e.to_string()))?;
         let mut mesh = Mesh::default();
-        for v in ply
-            .payload
-            .get("vertex")
-            .ok_or_else(|| fail("no vertex element".into()))?
-        {
+        for v in ply.payload.get("vertex").ok_or_else(|| fail("no vertex element".into()))? {
             let coord = |k: &str| v.get(k).and_then(Property::to_f32_lossy);
             match (coord("x"), coord("y"), coord("z")) {
                 (Some(x), Some(y), Some(z)) => mesh.positions.push(Vec3::new(x, y, z)),
@@ -135,14 +127,10 @@ impl Format for Ply {
                 return Err(fail("a face has a negative vertex index".into()));
             }
             for k in 2..corners.len() {
-                mesh.triangles
-                    .push([corners[0], corners[k - 1], corners[k]].map(|i| i as u32));
+                mesh.triangles.push([corners[0], corners[k - 1], corners[k]].map(|i| i as u32));
             }
         }
-        Ok(Imported {
-            model: Model::unrigged(mesh),
-            warnings: Vec::new(),
-        })
+        Ok(Imported { model: Model::unrigged(mesh), warnings: Vec::new() })
     }
 }
 
@@ -158,14 +146,8 @@ impl Format for Stl {
         let stl = stl_io::read_stl(&mut file).map_err(|e| IoError::parse(path, "STL", e))?;
         let mesh = Mesh::new(
             stl.vertices.iter().map(|v| Vec3::from_array(v.0)).collect(),
-            stl.faces
-                .iter()
-                .map(|f| f.vertices.map(|i| i as u32))
-                .collect(),
+            stl.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect(),
         );
-        Ok(Imported {
-            model: Model::unrigged(mesh),
-            warnings: Vec::new(),
-        })
+        Ok(Imported { model: Model::unrigged(mesh), warnings: Vec::new() })
     }
 }

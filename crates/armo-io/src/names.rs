@@ -8,11 +8,7 @@ pub(crate) fn unique_names(names: &[String], clean: impl Fn(&str) -> String) -> 
         .iter()
         .map(|name| {
             let cleaned = clean(name);
-            let base = if cleaned.is_empty() {
-                "joint".to_string()
-            } else {
-                cleaned
-            };
+            let base = if cleaned.is_empty() { "joint".to_string() } else { cleaned };
             let mut candidate = base.clone();
             let mut k = 1;
             while !seen.insert(candidate.clone()) {
@@ -29,9 +25,6 @@ mod tests {
     #[test]
     fn repeats_get_suffixes() {
         let names = ["a", "a", "", "a"].map(String::from);
-        assert_eq!(
-            super::unique_names(&names, str::to_owned),
-            ["a", "a.001", "joint", "a.002"]
-        );
+        assert_eq!(super::unique_names(&names, str::to_owned), ["a", "a.001", "joint", "a.002"]);
     }
 }

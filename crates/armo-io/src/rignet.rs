@@ -49,18 +49,11 @@ impl Format for RigNet {
             )
         })?;
         let file = std::fs::File::open(mesh_path).map_err(|e| IoError::io(mesh_path, e))?;
-        let mesh =
-            parse_obj(BufReader::new(file)).map_err(|m| IoError::parse(mesh_path, "OBJ", m))?;
+        let mesh = parse_obj(BufReader::new(file)).map_err(|m| IoError::parse(mesh_path, "OBJ", m))?;
         let mut warnings = Vec::new();
         let rig = parse_rig(&text, mesh.vertex_count(), &mut warnings)
             .map_err(|m| IoError::parse(path, "RigNet txt", m))?;
-        Ok(Imported {
-            model: Model {
-                mesh,
-                rig: Some(rig),
-            },
-            warnings,
-        })
+        Ok(Imported { model: Model { mesh, rig: Some(rig) }, warnings })
     }
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
         let rig = model.rig.as_ref().ok_or(IoError::Unsupported {
@@ -97,11 +90,7 @@ pub fn mesh_path_for(rig: &Path) -> PathBuf {
 }
 
 /// Parses RigNet rig text for a mesh of `vertex_count` vertices; warnings collect repairs.
-pub fn parse_rig(
-    text: &str,
-    vertex_count: usize,
-    warnings: &mut Vec<String>,
-) -> Result<Rig, String> {
+pub fn parse_rig(text: &str, vertex_count: usize, warnings: &mut Vec<String>) -> Result<Rig, String> {
     let mut skeleton = Skeleton::default();
     let mut index: HashMap<&str, usize> = HashMap::new();
     let mut root = None;
@@ -109,27 +98,15 @@ pub fn parse_rig(
     let mut renormalised = 0;
     let number = |w: Option<&str>, n: usize| -> Result<f32, String> {
         let w = w.ok_or(format!("line {n}: missing number"))?;
-        let x: f32 = w
-            .parse()
-            .map_err(|_| format!("line {n}: {w:?} is not a number"))?;
-        if x.is_finite() {
-            Ok(x)
-        } else {
-            Err(format!("line {n}: {w} is not finite"))
-        }
+        let x: f32 = w.parse().map_err(|_| format!("line {n}: {w:?} is not a number"))?;
+        if x.is_finite() { Ok(x) } else { Err(format!("line {n}: {w} is not finite")) }
     };
     // Joints first: hier and skin lines may precede the joint lines they name.
     for (n, line) in text.lines().enumerate().map(|(i, l)| (i + 1, l)) {
         let mut words = line.split_whitespace();
         if words.next() == Some("joints") {
-            let name = words
-                .next()
-                .ok_or(format!("line {n}: joint without a name"))?;
-            let p = Vec3::new(
-                number(words.next(), n)?,
-                number(words.next(), n)?,
-                number(words.next(), n)?,
-            );
+            let name = words.next().ok_or(format!("line {n}: joint without a name"))?;
+            let p = Vec3::new(number(words.next(), n)?, number(words.next(), n)?, number(words.next(), n)?);
             if index.insert(name, skeleton.len()).is_some() {
                 return Err(format!("line {n}: joint {name} is defined twice"));
             }
@@ -140,10 +117,7 @@ pub fn parse_rig(
     }
     let joint = |name: Option<&str>, n: usize| -> Result<usize, String> {
         let name = name.ok_or(format!("line {n}: missing joint name"))?;
-        index
-            .get(name)
-            .copied()
-            .ok_or(format!("line {n}: no joint named {name}"))
+        index.get(name).copied().ok_or(format!("line {n}: no joint named {name}"))
     };
     for (n, line) in text.lines().enumerate().map(|(i, l)| (i + 1, l)) {
         let mut words = line.split_whitespace();
@@ -154,17 +128,12 @@ pub fn parse_rig(
                 let parent = joint(words.next(), n)?;
                 let child = joint(words.next(), n)?;
                 if skeleton.parents[child].replace(parent).is_some() {
-                    return Err(format!(
-                        "line {n}: joint {} has two parents",
-                        skeleton.names[child]
-                    ));
+                    return Err(format!("line {n}: joint {} has two parents", skeleton.names[child]));
                 }
             }
             Some("skin") => {
-                let vid: usize = words
-                    .next()
-                    .and_then(|w| w.parse().ok())
-                    .ok_or(format!("line {n}: bad vertex id"))?;
+                let vid: usize =
+                    words.next().and_then(|w| w.parse().ok()).ok_or(format!("line {n}: bad vertex id"))?;
                 if vid >= vertex_count {
                     return Err(format!(
                         "line {n}: vertex {vid} does not exist (the mesh has {vertex_count})"
@@ -202,9 +171,7 @@ pub fn parse_rig(
         return Err(format!("root {} has a parent", skeleton.names[r]));
     }
     if renormalised > 0 {
-        warnings.push(format!(
-            "{renormalised} vertices had weights not summing to 1; renormalised"
-        ));
+        warnings.push(format!("{renormalised} vertices had weights not summing to 1; renormalised"));
     }
     Ok(Rig { skeleton, skin })
 }
@@ -212,9 +179,7 @@ pub fn parse_rig(
 /// The RigNet text for `rig` (see the module doc for how names and forests are handled).
 pub fn rig_text(rig: &Rig) -> String {
     let skeleton = rig.skeleton.with_single_root();
-    let names = unique_names(&skeleton.names, |n| {
-        n.split_whitespace().collect::<Vec<_>>().join("_")
-    });
+    let names = unique_names(&skeleton.names, |n| n.split_whitespace().collect::<Vec<_>>().join("_"));
     let mut out = String::new();
     for (name, p) in names.iter().zip(&skeleton.positions) {
         let _ = writeln!(out, "joints {name} {:.8} {:.8} {:.8}", p.x, p.y, p.z);

@@ -11,10 +11,7 @@ fn arb_model() -> impl Strategy<Value = Model> {
             prop::collection::vec((coord.clone(), coord.clone(), coord.clone()), vertices),
             prop::collection::vec(coord.clone(), joints * 3),
             prop::collection::vec(any::<prop::sample::Index>(), joints),
-            prop::collection::vec(
-                prop::collection::vec((0..joints as u32, 0.01f32..1.0), 0..6),
-                vertices,
-            ),
+            prop::collection::vec(prop::collection::vec((0..joints as u32, 0.01f32..1.0), 0..6), vertices),
             prop::collection::vec(prop::collection::vec(0..vertices as u32, 3), 1..30),
         )
             .prop_map(move |(ps, js, parents, weights, tris)| {
@@ -26,13 +23,7 @@ fn arb_model() -> impl Strategy<Value = Model> {
                 let parents = parents
                     .iter()
                     .enumerate()
-                    .map(|(j, ix)| {
-                        if j == 0 {
-                            None
-                        } else {
-                            Some(ix.index(j + 1)).filter(|&p| p < j)
-                        }
-                    })
+                    .map(|(j, ix)| if j == 0 { None } else { Some(ix.index(j + 1)).filter(|&p| p < j) })
                     .collect();
                 let skeleton = Skeleton {
                     names: (0..joints).map(|j| format!("j {j}")).collect(),
@@ -51,13 +42,7 @@ fn arb_model() -> impl Strategy<Value = Model> {
                         armo_core::top_k_of(&merged, 8)
                     })
                     .collect();
-                Model {
-                    mesh,
-                    rig: Some(Rig {
-                        skeleton,
-                        skin: Skin { influences },
-                    }),
-                }
+                Model { mesh, rig: Some(Rig { skeleton, skin: Skin { influences } }) }
             })
     })
 }

@@ -11,10 +11,7 @@ use armo_testkit::shared_manifest;
 
 fn load_all() -> Vec<(String, Model)> {
     let manifest = shared_manifest();
-    assert!(
-        manifest.entries.len() >= 200,
-        "expected the full shared set"
-    );
+    assert!(manifest.entries.len() >= 200, "expected the full shared set");
     manifest
         .entries
         .iter()
@@ -31,46 +28,22 @@ fn every_shared_model_imports_with_manifest_counts() {
     for e in &manifest.entries {
         let model = read_model(&manifest.path_of(e)).unwrap_or_else(|err| panic!("{err}"));
         assert_eq!(model.mesh.vertex_count(), e.vertices, "{}: vertices", e.id);
-        assert_eq!(
-            model.mesh.triangles.len(),
-            e.triangles,
-            "{}: triangles",
-            e.id
-        );
-        assert_eq!(
-            model.skeleton().map_or(0, |s| s.len()),
-            e.joints,
-            "{}: joints",
-            e.id
-        );
+        assert_eq!(model.mesh.triangles.len(), e.triangles, "{}: triangles", e.id);
+        assert_eq!(model.skeleton().map_or(0, |s| s.len()), e.joints, "{}: joints", e.id);
     }
 }
 
 /// Compares `back` with `original`: same topology, joints within 1e-5 of the bbox diagonal,
 /// weights (top four, renormalised, as GLB stores them) within 1e-4.
 fn assert_same_rig(id: &str, original: &Model, back: &Model) {
-    assert_eq!(
-        back.mesh.vertex_count(),
-        original.mesh.vertex_count(),
-        "{id}"
-    );
+    assert_eq!(back.mesh.vertex_count(), original.mesh.vertex_count(), "{id}");
     assert_eq!(back.mesh.triangles, original.mesh.triangles, "{id}");
     let (lo, hi) = original.mesh.bounds().unwrap();
     let size = (hi - lo).length();
     let (a, b) = (original.rig.as_ref().unwrap(), back.rig.as_ref().unwrap());
     assert_eq!(a.skeleton.parents, b.skeleton.parents, "{id}: hierarchy");
-    for (j, (p, q)) in a
-        .skeleton
-        .positions
-        .iter()
-        .zip(&b.skeleton.positions)
-        .enumerate()
-    {
-        assert!(
-            p.distance(*q) <= 1e-5 * size,
-            "{id}: joint {j} moved {}",
-            p.distance(*q) / size
-        );
+    for (j, (p, q)) in a.skeleton.positions.iter().zip(&b.skeleton.positions).enumerate() {
+        assert!(p.distance(*q) <= 1e-5 * size, "{id}: joint {j} moved {}", p.distance(*q) / size);
     }
     for (p, q) in original.mesh.positions.iter().zip(&back.mesh.positions) {
         assert!(p.distance(*q) <= 1e-5 * size, "{id}: vertex moved");
@@ -79,10 +52,7 @@ fn assert_same_rig(id: &str, original: &Model, back: &Model) {
     for v in 0..original.mesh.vertex_count() {
         for joint in 0..a.skeleton.len() as u32 {
             let (w, w2) = (expected.weight(v, joint), b.skin.weight(v, joint));
-            assert!(
-                (w - w2).abs() <= 1e-4,
-                "{id}: vertex {v} joint {joint}: {w} vs {w2}"
-            );
+            assert!((w - w2).abs() <= 1e-4, "{id}: vertex {v} joint {joint}: {w} vs {w2}");
         }
     }
 }
@@ -100,32 +70,15 @@ fn glb_and_rignet_round_trips_preserve_the_rig() {
         write_model(&model, &txt).unwrap();
         let back = read_model(&txt).unwrap();
         let single = model.skeleton().unwrap().with_single_root();
-        assert_eq!(
-            back.skeleton().unwrap().parents,
-            single.parents,
-            "{id}: RigNet hierarchy"
-        );
+        assert_eq!(back.skeleton().unwrap().parents, single.parents, "{id}: RigNet hierarchy");
         let (lo, hi) = model.mesh.bounds().unwrap();
-        for (p, q) in single
-            .positions
-            .iter()
-            .zip(&back.skeleton().unwrap().positions)
-        {
-            assert!(
-                p.distance(*q) <= 1e-5 * (hi - lo).length(),
-                "{id}: RigNet joint"
-            );
+        for (p, q) in single.positions.iter().zip(&back.skeleton().unwrap().positions) {
+            assert!(p.distance(*q) <= 1e-5 * (hi - lo).length(), "{id}: RigNet joint");
         }
-        let (a, b) = (
-            &model.rig.as_ref().unwrap().skin,
-            &back.rig.as_ref().unwrap().skin,
-        );
+        let (a, b) = (&model.rig.as_ref().unwrap().skin, &back.rig.as_ref().unwrap().skin);
         for v in 0..model.mesh.vertex_count() {
             for i in &a.influences[v] {
-                assert!(
-                    (b.weight(v, i.joint) - i.weight).abs() <= 1e-4,
-                    "{id}: RigNet weight"
-                );
+                assert!((b.weight(v, i.joint) - i.weight).abs() <= 1e-4, "{id}: RigNet weight");
             }
         }
     }
@@ -142,21 +95,9 @@ fn check_with_js(files: &[PathBuf]) -> Vec<serde_json::Value> {
         js.join("node_modules/gltf-validator").is_dir() && js.join("node_modules/three").is_dir(),
         "run `npm ci --prefix tests/js` first (installs gltf-validator and three)"
     );
-    let out = Command::new("node")
-        .arg(js.join("check_glb.mjs"))
-        .args(files)
-        .output()
-        .expect("node runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
+    let out = Command::new("node").arg(js.join("check_glb.mjs")).args(files).output().expect("node runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
 #[test]

@@ -1,8 +1,8 @@
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{Context, Result, anyhow, bail};
 use armo_core::Model;
-use armo_eval::{skeleton_metrics, skin_metrics, Row, Table};
+use armo_eval::{Row, Table, skeleton_metrics, skin_metrics};
 use armo_io::manifest::{Manifest, ManifestEntry};
 use armo_rig::SkeletonMethod;
 use armo_skin::SkinningMethod;
@@ -80,18 +80,27 @@ fn prediction_path(dir: &Path, entry: &ManifestEntry) -> Option<PathBuf> {
 }
 
 fn evaluate_one(gt_dir: &Manifest, entry: &ManifestEntry, source: &EvalSource, with_skin: bool) -> Row {
-    let mut row = Row { id: entry.id.clone(), category: entry.category.clone(), skeleton: None, skin: None, error: None };
+    let mut row = Row {
+        id: entry.id.clone(),
+        category: entry.category.clone(),
+        skeleton: None,
+        skin: None,
+        error: None,
+    };
     let result = (|| -> Result<()> {
         let gt = armo_io::read_model(&gt_dir.path_of(entry))?;
         let gt_rig = gt.rig.as_ref().ok_or_else(|| anyhow!("ground truth has no skeleton"))?;
         match source {
             EvalSource::Predictions(dir) => {
-                let path = prediction_path(dir, entry).ok_or_else(|| anyhow!("no prediction in {}", dir.display()))?;
+                let path = prediction_path(dir, entry)
+                    .ok_or_else(|| anyhow!("no prediction in {}", dir.display()))?;
                 let pred: Model = armo_io::read_model(&path)?;
                 let rig = pred.rig.as_ref().ok_or_else(|| anyhow!("{}: no skeleton", path.display()))?;
                 row.skeleton = Some(skeleton_metrics(&rig.skeleton, &gt_rig.skeleton, &gt.mesh));
                 if with_skin {
-                    if pred.mesh.vertex_count() != gt.mesh.vertex_count() || rig.skeleton.len() != gt_rig.skeleton.len() {
+                    if pred.mesh.vertex_count() != gt.mesh.vertex_count()
+                        || rig.skeleton.len() != gt_rig.skeleton.len()
+                    {
                         bail!("{}: skin evaluation needs the GT mesh and skeleton", path.display());
                     }
                     row.skin = Some(skin_metrics(&rig.skin, &gt_rig.skin, &gt_rig.skeleton, &gt.mesh));

@@ -3,6 +3,7 @@
 //! a method or a folder of predictions against a folder of ground-truth models. The CLI is a thin
 //! layer over this crate.
 
+pub mod bench;
 mod evaluate;
 mod methods;
 
@@ -11,8 +12,8 @@ use armo_core::{Mesh, Model, Rig};
 use armo_rig::SkeletonMethod;
 use armo_skin::SkinningMethod;
 
-pub use evaluate::{evaluate, EvalSource, GroundTruth};
-pub use methods::{skeleton_method, skinning_method, SKELETON_METHODS, SKINNING_METHODS};
+pub use evaluate::{EvalSource, GroundTruth, evaluate};
+pub use methods::{SKELETON_METHODS, SKINNING_METHODS, skeleton_method, skinning_method};
 
 /// A rigged copy of `mesh`: a skeleton from `skeleton`, weights from `skinning`.
 pub fn rig(mesh: &Mesh, skeleton: &dyn SkeletonMethod, skinning: &dyn SkinningMethod) -> Result<Model> {

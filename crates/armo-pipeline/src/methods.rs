@@ -1,4 +1,4 @@
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use armo_rig::{Geometric, SkeletonMethod};
 use armo_skin::{GeodesicVoxelBinding, InverseDistance, NearestBone, SkinningMethod};
 

@@ -32,13 +32,7 @@ pub struct Geometric {
 
 impl Default for Geometric {
     fn default() -> Self {
-        Self {
-            resolution: 64,
-            band: 0.07,
-            min_branch: 0.06,
-            straightness: 0.03,
-            max_joints: 48,
-        }
+        Self { resolution: 64, band: 0.07, min_branch: 0.06, straightness: 0.03, max_joints: 48 }
     }
 }
 
@@ -90,9 +84,7 @@ impl Geometric {
     /// Nodes in parent-before-child order; one tree per connected part of the solid, the
     /// largest part first.
     fn level_set_graph(&self, grid: &VoxelGrid) -> Vec<Node> {
-        let solid: Vec<usize> = (0..grid.cells.len())
-            .filter(|&i| grid.is_solid(i))
-            .collect();
+        let solid: Vec<usize> = (0..grid.cells.len()).filter(|&i| grid.is_solid(i)).collect();
         let steps = geodesic::neighbour_steps(grid.voxel);
         let neighbours = |i: usize| {
             let [x, y, z] = grid.coords(i);
@@ -131,8 +123,7 @@ impl Geometric {
             .iter()
             .map(|g| {
                 let deepest = g.iter().map(|&i| depth[i]).fold(0.0f32, f32::max);
-                let centroid =
-                    g.iter().map(|&i| grid.center(grid.coords(i))).sum::<Vec3>() / g.len() as f32;
+                let centroid = g.iter().map(|&i| grid.center(grid.coords(i))).sum::<Vec3>() / g.len() as f32;
                 let seed = g
                     .iter()
                     .copied()
@@ -164,11 +155,7 @@ impl Geometric {
             }
         }
         // Node per piece, ordered by band (so parents, one band lower, come first).
-        let mut order: Vec<usize> = solid
-            .iter()
-            .copied()
-            .filter(|&i| distance[i].is_finite())
-            .collect();
+        let mut order: Vec<usize> = solid.iter().copied().filter(|&i| distance[i].is_finite()).collect();
         order.sort_by(|&a, &b| distance[a].total_cmp(&distance[b]));
         let mut node_of_piece: std::collections::HashMap<usize, usize> = Default::default();
         let mut sums: Vec<(Vec3, f32)> = Vec::new();
@@ -187,8 +174,7 @@ impl Geometric {
             radii[n] = radii[n].max(depth[i]);
         }
         // Parent: the node of the previous band with the most contacts.
-        let mut contacts: Vec<std::collections::HashMap<usize, usize>> =
-            vec![Default::default(); sums.len()];
+        let mut contacts: Vec<std::collections::HashMap<usize, usize>> = vec![Default::default(); sums.len()];
         for &i in &order {
             let n = node_of_voxel[i];
             for j in neighbours(i) {
@@ -203,10 +189,7 @@ impl Geometric {
             .zip(&radii)
             .map(|(((sum, count), c), &radius)| Node {
                 position: *sum / *count,
-                parent: c
-                    .iter()
-                    .max_by_key(|(m, k)| (**k, std::cmp::Reverse(**m)))
-                    .map(|(m, _)| *m),
+                parent: c.iter().max_by_key(|(m, k)| (**k, std::cmp::Reverse(**m))).map(|(m, _)| *m),
                 radius,
             })
             .collect()
@@ -295,10 +278,7 @@ fn douglas_peucker(chain: &[usize], nodes: &[Node], tolerance: f32, keep: &mut [
     if chain.len() < 3 {
         return;
     }
-    let (a, b) = (
-        nodes[chain[0]].position,
-        nodes[*chain.last().expect("len ≥ 3")].position,
-    );
+    let (a, b) = (nodes[chain[0]].position, nodes[*chain.last().expect("len ≥ 3")].position);
     let (far, distance) = chain[1..chain.len() - 1]
         .iter()
         .enumerate()
@@ -314,11 +294,8 @@ fn douglas_peucker(chain: &[usize], nodes: &[Node], tolerance: f32, keep: &mut [
 
 fn point_segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     let ab = b - a;
-    let t = if ab.length_squared() > 0.0 {
-        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t =
+        if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
     p.distance(a + ab * t)
 }
 
@@ -335,38 +312,20 @@ mod tests {
                 if i & 4 != 0 { hi.z } else { lo.z },
             )
         };
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         Mesh::new(
             (0..8).map(p).collect(),
-            quads
-                .iter()
-                .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-                .collect(),
+            quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect(),
         )
     }
 
     #[test]
     fn a_bar_gets_a_chain_along_its_axis() {
         let s = Geometric::default()
-            .skeleton(&cuboid(
-                Vec3::new(-0.1, -1.0, -0.1),
-                Vec3::new(0.1, 1.0, 0.1),
-            ))
+            .skeleton(&cuboid(Vec3::new(-0.1, -1.0, -0.1), Vec3::new(0.1, 1.0, 0.1)))
             .unwrap();
         s.validate().unwrap();
-        assert!(
-            s.len() >= 2 && s.len() <= 6,
-            "{:?} {:?}",
-            s.positions,
-            s.parents
-        );
+        assert!(s.len() >= 2 && s.len() <= 6, "{:?} {:?}", s.positions, s.parents);
         for p in &s.positions {
             assert!(p.x.abs() < 0.1 && p.z.abs() < 0.1, "{p}");
         }
@@ -378,29 +337,16 @@ mod tests {
     #[test]
     fn a_cross_branches_and_separate_parts_join_one_tree() {
         let mut cross = cuboid(Vec3::new(-1.0, -0.1, -0.1), Vec3::new(1.0, 0.1, 0.1));
-        cross.append(&cuboid(
-            Vec3::new(-0.1, -1.0, -0.1),
-            Vec3::new(0.1, 1.0, 0.1),
-        ));
-        cross.append(&cuboid(
-            Vec3::new(2.0, -0.1, -0.1),
-            Vec3::new(2.6, 0.1, 0.1),
-        ));
+        cross.append(&cuboid(Vec3::new(-0.1, -1.0, -0.1), Vec3::new(0.1, 1.0, 0.1)));
+        cross.append(&cuboid(Vec3::new(2.0, -0.1, -0.1), Vec3::new(2.6, 0.1, 0.1)));
         let s = Geometric::default().skeleton(&cross).unwrap();
         s.validate().unwrap();
         assert_eq!(s.roots().len(), 1);
         let tips = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y].map(|d| d * 0.85);
         for tip in tips {
-            let near = s
-                .positions
-                .iter()
-                .map(|p| p.distance(tip))
-                .fold(f32::INFINITY, f32::min);
+            let near = s.positions.iter().map(|p| p.distance(tip)).fold(f32::INFINITY, f32::min);
             assert!(near < 0.2, "no joint near {tip}: {near}");
         }
-        assert!(
-            s.positions.iter().any(|p| p.x > 2.0),
-            "the separate bar has joints"
-        );
+        assert!(s.positions.iter().any(|p| p.x > 2.0), "the separate bar has joints");
     }
 }

@@ -49,10 +49,7 @@ impl SkinningMethod for InverseDistance {
                 let list: Vec<Influence> = d
                     .iter()
                     .enumerate()
-                    .map(|(j, &d)| Influence {
-                        joint: j as u32,
-                        weight: 1.0 / (d * scale).max(1e-4).powi(2),
-                    })
+                    .map(|(j, &d)| Influence { joint: j as u32, weight: 1.0 / (d * scale).max(1e-4).powi(2) })
                     .collect();
                 top_k_of(&list, self.k)
             })
@@ -71,13 +68,8 @@ impl SkinningMethod for NearestBone {
         let influences = joint_distances(mesh, skeleton)
             .iter()
             .map(|d| {
-                let j = (0..d.len())
-                    .min_by(|&a, &b| d[a].total_cmp(&d[b]))
-                    .expect("joints exist");
-                vec![Influence {
-                    joint: j as u32,
-                    weight: 1.0,
-                }]
+                let j = (0..d.len()).min_by(|&a, &b| d[a].total_cmp(&d[b])).expect("joints exist");
+                vec![Influence { joint: j as u32, weight: 1.0 }]
             })
             .collect();
         Ok(Skin { influences })

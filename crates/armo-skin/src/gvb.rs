@@ -9,15 +9,12 @@
 //!    One pass carries, per voxel, the `max_influences` nearest joints, which is all the weights
 //!    need, instead of one pass per joint.
 //! 4. Per vertex d = voxel distance + offset to the voxel centre, and
-//!    w = (1 / ((1−α)·d + α·d²))², top K, normalised. Distances are in units of the mesh's
-//!    longest side (so α means the same on every model).
+//!    w = (1 / ((1−α)·d + α·d²))², top K, normalised, influences under `prune` dropped.
+//!    Distances are measured with the mesh's longest side = 100 (see `DISTANCE_UNITS`).
 //!
 //! Fallback: a vertex whose voxel no bone reaches through the solid (a separate part with no
 //! bone inside, a sheet the bones do not touch) is weighted by straight-line distance to the
 //! bones with the same falloff, so no vertex is left unweighted.
-
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 use armo_core::{Influence, Mesh, Normalization, Skeleton, Skin, Vec3, top_k_of};
 use armo_geom::{VoxelGrid, geodesic::neighbour_steps};
@@ -32,15 +29,20 @@ pub struct GeodesicVoxelBinding {
     pub falloff: f32,
     /// Influences kept per vertex (glTF and three.js read four).
     pub max_influences: usize,
+    /// After normalising, influences below this are dropped and the rest renormalised.
+    pub prune: f32,
 }
+
+/// The falloff mixes d and d², so it depends on the unit of d. Maya scenes are in centimetres,
+/// with characters some 100–200 units tall; measuring d with the mesh's longest side = 100 keeps
+/// that behaviour on every model. Measured on the shared real models (GT skeletons, 64 voxels):
+/// longest side 1 → 100 improves L1 1.158 → 1.072 and deformation error 6.48% → 5.88%.
+const DISTANCE_UNITS: f32 = 100.0;
 
 impl Default for GeodesicVoxelBinding {
     fn default() -> Self {
-        Self {
-            resolution: 256,
-            falloff: 0.2,
-            max_influences: 4,
-        }
+        // prune 0.15, measured: influence precision 41.4% → 48.8%, deformation 5.83% → 5.60%.
+        Self { resolution: 256, falloff: 0.2, max_influences: 4, prune: 0.15 }
     }
 }
 
@@ -56,12 +58,7 @@ struct Labels {
 
 impl Labels {
     fn new(voxels: usize, k: usize) -> Self {
-        Self {
-            k,
-            dist: vec![f32::INFINITY; voxels * k],
-            joint: vec![0; voxels * k],
-            count: vec![0; voxels],
-        }
+        Self { k, dist: vec![f32::INFINITY; voxels * k], joint: vec![0; voxels * k], count: vec![0; voxels] }
     }
 
     fn get(&self, v: usize) -> impl Iterator<Item = (f32, u16)> + '_ {
@@ -90,9 +87,8 @@ impl Labels {
             self.count[v] += 1;
             return true;
         }
-        let worst = (0..n)
-            .max_by(|&a, &b| self.dist[base + a].total_cmp(&self.dist[base + b]))
-            .expect("k ≥ 1");
+        let worst =
+            (0..n).max_by(|&a, &b| self.dist[base + a].total_cmp(&self.dist[base + b])).expect("k ≥ 1");
         if d < self.dist[base + worst] {
             self.dist[base + worst] = d;
             self.joint[base + worst] = joint;
@@ -104,19 +100,19 @@ impl Labels {
 
 impl GeodesicVoxelBinding {
     fn weight(&self, d: f32) -> f32 {
-        let d = d.max(1e-4);
+        let d = (d * DISTANCE_UNITS).max(1e-4);
         let a = self.falloff;
         (1.0 / ((1.0 - a) * d + a * d * d)).powi(2)
     }
 
     fn weights_from(&self, candidates: impl Iterator<Item = (u32, f32)>) -> Vec<Influence> {
-        let list: Vec<Influence> = candidates
-            .map(|(joint, d)| Influence {
-                joint,
-                weight: self.weight(d),
-            })
-            .collect();
-        top_k_of(&list, self.max_influences)
+        let list: Vec<Influence> =
+            candidates.map(|(joint, d)| Influence { joint, weight: self.weight(d) }).collect();
+        let mut top = top_k_of(&list, self.max_influences);
+        // The strongest influence always stays (sorted first), so no vertex is left unweighted.
+        let strongest = top.first().map_or(0.0, |i| i.weight);
+        top.retain(|i| i.weight >= self.prune.min(strongest));
+        top_k_of(&top, self.max_influences)
     }
 }
 
@@ -164,17 +160,12 @@ impl SkinningMethod for GeodesicVoxelBinding {
 
     fn skin(&self, mesh: &Mesh, skeleton: &Skeleton) -> Result<Skin, SkinningError> {
         check(mesh, skeleton)?;
+        
         let space = Normalization::fit(mesh, 1.0);
         let vertices = space.apply_all(&mesh.positions);
-        let bones = Skeleton {
-            positions: space.apply_all(&skeleton.positions),
-            ..skeleton.clone()
-        };
+        let bones = Skeleton { positions: space.apply_all(&skeleton.positions), ..skeleton.clone() };
         let segments = owned_segments(&bones);
-        let grid = VoxelGrid::solid(
-            &Mesh::new(vertices.clone(), mesh.triangles.clone()),
-            self.resolution,
-        );
+        let grid = VoxelGrid::solid(&Mesh::new(vertices.clone(), mesh.triangles.clone()), self.resolution);
 
         let mut slot = vec![NO_SLOT; grid.cells.len()];
         let mut cell_of_slot = Vec::new();
@@ -186,13 +177,13 @@ impl SkinningMethod for GeodesicVoxelBinding {
         }
         let k = self.max_influences.max(1);
         let mut labels = Labels::new(cell_of_slot.len(), k);
-        let mut heap = BinaryHeap::new();
+        let mut queue = BucketQueue::new(0.25 * grid.voxel);
         for seg in &segments {
             for cell in rasterize(&grid, seg) {
                 let v = slot[cell] as usize;
                 push(
                     &mut labels,
-                    &mut heap,
+                    &mut queue,
                     v,
                     seg.joint as u16,
                     seg.distance(grid.center(grid.coords(cell))),
@@ -201,8 +192,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
         }
         let steps = neighbour_steps(grid.voxel);
         let [nx, ny, nz] = grid.dims.map(|d| d as isize);
-        while let Some(Reverse((bits, v, joint))) = heap.pop() {
-            let d = f32::from_bits(bits);
+        while let Some((v, joint, d)) = queue.pop() {
             if labels.current(v as usize, joint) != Some(d) {
                 continue;
             }
@@ -214,7 +204,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
                 }
                 let n = slot[grid.index([x2 as usize, y2 as usize, z2 as usize])];
                 if n != NO_SLOT {
-                    push(&mut labels, &mut heap, n as usize, joint, d + len);
+                    push(&mut labels, &mut queue, n as usize, joint, d + len);
                 }
             }
         }
@@ -224,10 +214,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
             .map(|&p| {
                 let reached = nearest_solid(&grid, grid.voxel_of(p)).map(|cell| {
                     let offset = p.distance(grid.center(grid.coords(cell)));
-                    labels
-                        .get(slot[cell] as usize)
-                        .map(|(d, j)| (j as u32, d + offset))
-                        .collect::<Vec<_>>()
+                    labels.get(slot[cell] as usize).map(|(d, j)| (j as u32, d + offset)).collect::<Vec<_>>()
                 });
                 match reached {
                     Some(list) if !list.is_empty() => self.weights_from(list.into_iter()),
@@ -239,12 +226,43 @@ impl SkinningMethod for GeodesicVoxelBinding {
     }
 }
 
-/// Non-negative f32 bit patterns order like the numbers, so the heap needs no float `Ord`.
-type Queue = BinaryHeap<Reverse<(u32, u32, u16)>>;
+/// Dial's bucket queue: labels binned by distance in steps of a quarter voxel. Order inside a
+/// bin is arbitrary; the stale-label check makes that safe (a label that is improved later is
+/// pushed again), and every step is at least one voxel, so a pop never meets a later bin's
+/// label first by more than a bin. O(1) push and pop, and no float ordering needed.
+struct BucketQueue {
+    width: f32,
+    buckets: Vec<Vec<(u32, u16, f32)>>,
+    cursor: usize,
+}
 
-fn push(labels: &mut Labels, heap: &mut Queue, v: usize, joint: u16, d: f32) {
+impl BucketQueue {
+    fn new(width: f32) -> Self {
+        Self { width, buckets: Vec::new(), cursor: 0 }
+    }
+
+    fn push(&mut self, v: u32, joint: u16, d: f32) {
+        let b = ((d / self.width) as usize).max(self.cursor);
+        if b >= self.buckets.len() {
+            self.buckets.resize_with(b + 1, Vec::new);
+        }
+        self.buckets[b].push((v, joint, d));
+    }
+
+    fn pop(&mut self) -> Option<(u32, u16, f32)> {
+        while self.cursor < self.buckets.len() {
+            if let Some(item) = self.buckets[self.cursor].pop() {
+                return Some(item);
+            }
+            self.cursor += 1;
+        }
+        None
+    }
+}
+
+fn push(labels: &mut Labels, queue: &mut BucketQueue, v: usize, joint: u16, d: f32) {
     if labels.offer(v, joint, d) {
-        heap.push(Reverse((d.to_bits(), v as u32, joint)));
+        queue.push(v as u32, joint, d);
     }
 }
 
@@ -254,25 +272,15 @@ fn euclidean(segments: &[Segment], joints: usize, p: Vec3) -> Vec<(u32, f32)> {
     for s in segments {
         d[s.joint as usize] = d[s.joint as usize].min(s.distance(p));
     }
-    d.into_iter()
-        .enumerate()
-        .map(|(j, d)| (j as u32, d))
-        .collect()
+    d.into_iter().enumerate().map(|(j, d)| (j as u32, d)).collect()
 }
 
 /// Solid voxels covering a segment, sampled every half voxel; samples outside the solid snap
 /// to the nearest solid voxel.
 fn rasterize(grid: &VoxelGrid, seg: &Segment) -> Vec<usize> {
-    let n = ((seg.b - seg.a).length() / (0.5 * grid.voxel))
-        .ceil()
-        .max(1.0) as usize;
+    let n = ((seg.b - seg.a).length() / (0.5 * grid.voxel)).ceil().max(1.0) as usize;
     let mut cells: Vec<usize> = (0..=n)
-        .filter_map(|i| {
-            nearest_solid(
-                grid,
-                grid.voxel_of(seg.a + (seg.b - seg.a) * (i as f32 / n as f32)),
-            )
-        })
+        .filter_map(|i| nearest_solid(grid, grid.voxel_of(seg.a + (seg.b - seg.a) * (i as f32 / n as f32))))
         .collect();
     cells.sort_unstable();
     cells.dedup();

@@ -6,10 +6,7 @@ use armo_testkit::rigged_tube;
 
 fn methods() -> Vec<Box<dyn SkinningMethod>> {
     vec![
-        Box::new(GeodesicVoxelBinding {
-            resolution: 128,
-            ..Default::default()
-        }),
+        Box::new(GeodesicVoxelBinding { resolution: 128, ..Default::default() }),
         Box::new(InverseDistance::default()),
         Box::new(NearestBone),
     ]
@@ -43,20 +40,11 @@ fn weights_are_monotone_along_the_axis_and_symmetric() {
         assert_eq!(skin.unweighted_count(), 0, "{}", method.name());
         // Along the first segment (rings at y in [0,1)), the base joint's weight never rises.
         let ring = |r: usize| (r * 8..r * 8 + 8).collect::<Vec<_>>();
-        let mean_w =
-            |r: usize, j: u32| ring(r).iter().map(|&v| skin.weight(v, j)).sum::<f32>() / 8.0;
+        let mean_w = |r: usize, j: u32| ring(r).iter().map(|&v| skin.weight(v, j)).sum::<f32>() / 8.0;
         for r in 1..20 {
-            assert!(
-                mean_w(r, 0) <= mean_w(r - 1, 0) + 1e-4,
-                "{}: ring {r}",
-                method.name()
-            );
+            assert!(mean_w(r, 0) <= mean_w(r - 1, 0) + 1e-4, "{}: ring {r}", method.name());
         }
-        assert!(
-            mean_w(0, 0) > 0.6,
-            "{}: base ring follows the base joint",
-            method.name()
-        );
+        assert!(mean_w(0, 0) > 0.6, "{}: base ring follows the base joint", method.name());
         // Mirror symmetry in z: vertex s and its mirror (8 - s) % 8 in each ring. Voxels put the
         // bone axis on one side of a cell boundary, so GVB is symmetric to about a voxel: 0.05
         // of weight where weights change fastest (at the bend, 128 voxels).
@@ -102,10 +90,7 @@ fn separate_parts_do_not_bleed() {
         ],
         parents: vec![None, Some(0), Some(1), Some(0), Some(3)],
     };
-    let gvb = GeodesicVoxelBinding {
-        resolution: 128,
-        ..Default::default()
-    };
+    let gvb = GeodesicVoxelBinding { resolution: 128, ..Default::default() };
     let skin = gvb.skin(&mesh, &skeleton).unwrap();
     let left_count = left.mesh.vertex_count();
     for v in 0..mesh.vertex_count() {
@@ -118,8 +103,6 @@ fn separate_parts_do_not_bleed() {
     }
     // Straight-line inverse distance does bleed here: the test can tell the two apart.
     let idw = InverseDistance::default().skin(&mesh, &skeleton).unwrap();
-    let bleed: f32 = (0..left_count)
-        .map(|v| idw.weight(v, 3) + idw.weight(v, 4))
-        .sum();
+    let bleed: f32 = (0..left_count).map(|v| idw.weight(v, 3) + idw.weight(v, 4)).sum();
     assert!(bleed > 1.0);
 }

@@ -35,8 +35,7 @@ pub fn rigged_tube(length: f32, rings: usize, joints: usize) -> Model {
         let y = length * r as f32 / (rings - 1) as f32;
         for s in 0..sides {
             let a = std::f32::consts::TAU * s as f32 / sides as f32;
-            mesh.positions
-                .push(Vec3::new(0.1 * a.cos(), y, 0.1 * a.sin()));
+            mesh.positions.push(Vec3::new(0.1 * a.cos(), y, 0.1 * a.sin()));
         }
     }
     for r in 0..rings - 1 {
@@ -64,18 +63,9 @@ pub fn rigged_tube(length: f32, rings: usize, joints: usize) -> Model {
             [(j, 1.0 - f), (j + 1, f)]
                 .into_iter()
                 .filter(|(_, w)| *w > 0.0)
-                .map(|(j, w)| Influence {
-                    joint: j as u32,
-                    weight: w,
-                })
+                .map(|(j, w)| Influence { joint: j as u32, weight: w })
                 .collect()
         })
         .collect();
-    Model {
-        mesh,
-        rig: Some(Rig {
-            skeleton,
-            skin: Skin { influences },
-        }),
-    }
+    Model { mesh, rig: Some(Rig { skeleton, skin: Skin { influences } }) }
 }

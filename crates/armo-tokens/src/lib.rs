@@ -8,7 +8,5 @@ mod sequence;
 mod vocab;
 
 pub use quantize::Quantizer;
-pub use sequence::{
-    DetokenizeError, Detokenized, Ordering, Strictness, detokenize, joint_order, tokenize,
-};
+pub use sequence::{DetokenizeError, Detokenized, Ordering, Strictness, detokenize, joint_order, tokenize};
 pub use vocab::{TOKENS_PER_JOINT, Vocab};

@@ -16,11 +16,7 @@ impl Quantizer {
     pub fn encode(&self, x: f32) -> u32 {
         let n = self.bins as f32;
         let b = ((x + 1.0) * 0.5 * n).floor();
-        if b.is_nan() {
-            0
-        } else {
-            b.clamp(0.0, n - 1.0) as u32
-        }
+        if b.is_nan() { 0 } else { b.clamp(0.0, n - 1.0) as u32 }
     }
 
     pub fn decode(&self, bin: u32) -> f32 {

@@ -125,10 +125,8 @@ pub fn detokenize(
         coords.push(q.decode(token));
     }
     if coords.len() % TOKENS_PER_JOINT != 0 {
-        repairs.push(format!(
-            "dropped {} tokens of an incomplete last joint",
-            coords.len() % TOKENS_PER_JOINT
-        ));
+        repairs
+            .push(format!("dropped {} tokens of an incomplete last joint", coords.len() % TOKENS_PER_JOINT));
     }
     let pairs: Vec<(Vec3, Vec3)> = coords
         .chunks_exact(TOKENS_PER_JOINT)
@@ -142,8 +140,7 @@ pub fn detokenize(
     for (i, &(parent, joint)) in pairs.iter().enumerate() {
         if i == 0 {
             if parent.distance(joint) > exact {
-                repairs
-                    .push("the first joint's parent is not itself; it is the root anyway".into());
+                repairs.push("the first joint's parent is not itself; it is the root anyway".into());
             }
             skeleton.positions.push(joint);
             skeleton.parents.push(None);
@@ -151,9 +148,7 @@ pub fn detokenize(
             continue;
         }
         if skeleton.positions.iter().any(|p| p.distance(joint) < 1e-6) {
-            repairs.push(format!(
-                "joint {i} repeats an earlier joint's position; dropped"
-            ));
+            repairs.push(format!("joint {i} repeats an earlier joint's position; dropped"));
             continue;
         }
         let (nearest, distance) = skeleton
@@ -164,9 +159,8 @@ pub fn detokenize(
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .expect("the root exists");
         if distance > exact {
-            repairs.push(format!(
-                "joint {i}'s parent matches no earlier joint ({distance:.4} away); snapped"
-            ));
+            repairs
+                .push(format!("joint {i}'s parent matches no earlier joint ({distance:.4} away); snapped"));
         }
         skeleton.names.push(format!("joint{}", skeleton.len()));
         skeleton.positions.push(joint);
@@ -193,25 +187,13 @@ mod tests {
     #[test]
     fn hand_written_sequence() {
         // Root at origin, child up, grandchild right of the child.
-        let s = skeleton(
-            &[[0.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.5, 0.5, 0.0]],
-            &[None, Some(0), Some(1)],
-        );
+        let s = skeleton(&[[0.0, 0.0, 0.0], [0.0, 0.5, 0.0], [0.5, 0.5, 0.0]], &[None, Some(0), Some(1)]);
         let t = tokenize(&s, Ordering::DepthFirst, Quantizer::default());
         assert_eq!(
             t,
-            vec![
-                128, 128, 128, 128, 128, 128, 128, 128, 128, 128, 192, 128, 128, 192, 128, 192,
-                192, 128
-            ]
+            vec![128, 128, 128, 128, 128, 128, 128, 128, 128, 128, 192, 128, 128, 192, 128, 192, 192, 128]
         );
-        let back = detokenize(
-            &t,
-            Vocab::default(),
-            Quantizer::default(),
-            Strictness::Reject,
-        )
-        .unwrap();
+        let back = detokenize(&t, Vocab::default(), Quantizer::default(), Strictness::Reject).unwrap();
         assert_eq!(back.skeleton.parents, vec![None, Some(0), Some(1)]);
     }
 
@@ -219,12 +201,7 @@ mod tests {
     fn orderings_put_parents_first() {
         // Root 0 with children 1 (high) and 2 (low); 3 below 1.
         let s = skeleton(
-            &[
-                [0.0, 0.0, 0.0],
-                [0.0, 0.8, 0.0],
-                [0.0, -0.8, 0.0],
-                [0.1, 0.5, 0.0],
-            ],
+            &[[0.0, 0.0, 0.0], [0.0, 0.8, 0.0], [0.0, -0.8, 0.0], [0.1, 0.5, 0.0]],
             &[None, Some(0), Some(0), Some(1)],
         );
         let q = Quantizer::default();
@@ -232,19 +209,11 @@ mod tests {
         assert_eq!(joint_order(&s, Ordering::BreadthFirst, q), vec![0, 2, 1, 3]);
         assert_eq!(joint_order(&s, Ordering::Spatial, q), vec![0, 2, 1, 3]);
         let s2 = skeleton(
-            &[
-                [0.0, 0.0, 0.0],
-                [0.0, 0.8, 0.0],
-                [0.0, 0.9, 0.0],
-                [0.1, 0.5, 0.0],
-            ],
+            &[[0.0, 0.0, 0.0], [0.0, 0.8, 0.0], [0.0, 0.9, 0.0], [0.1, 0.5, 0.0]],
             &[None, Some(0), Some(0), Some(1)],
         );
         assert_eq!(joint_order(&s2, Ordering::DepthFirst, q), vec![0, 1, 3, 2]);
-        assert_eq!(
-            joint_order(&s2, Ordering::BreadthFirst, q),
-            vec![0, 1, 2, 3]
-        );
+        assert_eq!(joint_order(&s2, Ordering::BreadthFirst, q), vec![0, 1, 2, 3]);
         assert_eq!(joint_order(&s2, Ordering::Spatial, q), vec![0, 1, 3, 2]);
     }
 
@@ -252,34 +221,20 @@ mod tests {
     fn malformed_sequences_are_repaired_or_rejected() {
         let v = Vocab::default();
         let q = Quantizer::default();
-        assert_eq!(
-            detokenize(&[], v, q, Strictness::Repair),
-            Err(DetokenizeError::Empty)
-        );
-        assert_eq!(
-            detokenize(&[v.bos(), v.eos()], v, q, Strictness::Repair),
-            Err(DetokenizeError::Empty)
-        );
+        assert_eq!(detokenize(&[], v, q, Strictness::Repair), Err(DetokenizeError::Empty));
+        assert_eq!(detokenize(&[v.bos(), v.eos()], v, q, Strictness::Repair), Err(DetokenizeError::Empty));
         assert!(matches!(
             detokenize(&[1, 2, v.bos()], v, q, Strictness::Repair),
             Err(DetokenizeError::NotCoordinate { .. })
         ));
         // Root, then a joint whose parent triple is far from every earlier joint, then junk.
-        let t = [
-            128, 128, 128, 128, 128, 128, 10, 10, 10, 200, 200, 200, 5, 5,
-        ];
+        let t = [128, 128, 128, 128, 128, 128, 10, 10, 10, 200, 200, 200, 5, 5];
         let fixed = detokenize(&t, v, q, Strictness::Repair).unwrap();
         assert_eq!(fixed.skeleton.parents, vec![None, Some(0)]);
         assert_eq!(fixed.repairs.len(), 2, "{:?}", fixed.repairs);
-        assert!(matches!(
-            detokenize(&t, v, q, Strictness::Reject),
-            Err(DetokenizeError::NeedsRepair(_))
-        ));
+        assert!(matches!(detokenize(&t, v, q, Strictness::Reject), Err(DetokenizeError::NeedsRepair(_))));
         // A parent pointing at a later joint cannot form a cycle: it snaps to an earlier one.
-        let t = [
-            128, 128, 128, 128, 128, 128, 200, 200, 200, 100, 100, 100, 100, 100, 100, 200, 200,
-            200,
-        ];
+        let t = [128, 128, 128, 128, 128, 128, 200, 200, 200, 100, 100, 100, 100, 100, 100, 200, 200, 200];
         let fixed = detokenize(&t, v, q, Strictness::Repair).unwrap();
         fixed.skeleton.validate().unwrap();
         assert_eq!(fixed.skeleton.parents, vec![None, Some(0), Some(1)]);

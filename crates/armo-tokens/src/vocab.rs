@@ -11,10 +11,7 @@ pub struct Vocab {
 
 impl Default for Vocab {
     fn default() -> Self {
-        Self {
-            bins: 256,
-            control_tokens: 0,
-        }
+        Self { bins: 256, control_tokens: 0 }
     }
 }
 
@@ -30,11 +27,7 @@ impl Vocab {
     }
     /// The id of control token `k`.
     pub fn control(&self, k: u32) -> u32 {
-        assert!(
-            k < self.control_tokens,
-            "control token {k} of {}",
-            self.control_tokens
-        );
+        assert!(k < self.control_tokens, "control token {k} of {}", self.control_tokens);
         self.bins + 3 + k
     }
     pub fn size(&self) -> u32 {

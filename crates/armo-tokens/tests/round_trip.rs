@@ -13,20 +13,13 @@ fn arb_skeleton() -> impl Strategy<Value = Skeleton> {
             .prop_map(|(points, parents)| Skeleton {
                 names: (0..points.len()).map(|i| format!("j{i}")).collect(),
                 positions: points.iter().map(|p| Vec3::from_array(*p)).collect(),
-                parents: parents
-                    .iter()
-                    .enumerate()
-                    .map(|(j, ix)| (j > 0).then(|| ix.index(j)))
-                    .collect(),
+                parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
             })
             // Two joints in one bin cell cannot be told apart by any tokenisation.
             .prop_filter("distinct bins", |s| {
                 let q = Quantizer::default();
-                let cells: std::collections::HashSet<_> = s
-                    .positions
-                    .iter()
-                    .map(|p| p.to_array().map(|x| q.encode(x)))
-                    .collect();
+                let cells: std::collections::HashSet<_> =
+                    s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect();
                 cells.len() == s.len()
             })
     })

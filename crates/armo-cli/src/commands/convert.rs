@@ -19,16 +19,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    if args
-        .input
-        .canonicalize()
-        .ok()
-        .is_some_and(|i| args.output.canonicalize().ok() == Some(i))
-    {
-        bail!(
-            "{}: input and output are the same file",
-            args.output.display()
-        );
+    if args.input.canonicalize().ok().is_some_and(|i| args.output.canonicalize().ok() == Some(i)) {
+        bail!("{}: input and output are the same file", args.output.display());
     }
     let imported = armo_io::import(&args.input)?;
     for w in &imported.warnings {

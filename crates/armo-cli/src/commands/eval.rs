@@ -1,8 +1,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{bail, Result};
-use armo_pipeline::{evaluate, skeleton_method, skinning_method, EvalSource, GroundTruth};
+use anyhow::{Result, bail};
+use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
 
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
 ///
@@ -71,7 +71,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     eprintln!("{} models in {seconds:.1} s ({} failed)", table.rows.len(), failed.len());
     if let Some(path) = &args.json {
-        let json = serde_json::json!({ "rows": table.rows, "summaries": table.summaries(), "seconds": seconds });
+        let json =
+            serde_json::json!({ "rows": table.rows, "summaries": table.summaries(), "seconds": seconds });
         let text = serde_json::to_string_pretty(&json)?;
         armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }

@@ -1,6 +1,6 @@
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result, bail};
 use armo_pipeline::{rig, skeleton_method, skinning_method};
 use rayon::prelude::*;
 
@@ -44,7 +44,8 @@ pub fn run(args: Args) -> Result<()> {
     let skinning = skinning_method(&args.skinning, args.resolution)?;
     let rig_file = |input: &Path, output: &Path| -> Result<()> {
         let mesh = armo_io::read_model(input)?.mesh;
-        let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref()).with_context(|| format!("{}: rigging failed", input.display()))?;
+        let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref())
+            .with_context(|| format!("{}: rigging failed", input.display()))?;
         armo_io::write_model(&model, output)?;
         Ok(())
     };
@@ -80,7 +81,12 @@ pub fn run(args: Args) -> Result<()> {
         })
         .collect();
     bar.finish_and_clear();
-    eprintln!("rigged {} of {} meshes into {}", inputs.len() - failures.len(), inputs.len(), out_dir.display());
+    eprintln!(
+        "rigged {} of {} meshes into {}",
+        inputs.len() - failures.len(),
+        inputs.len(),
+        out_dir.display()
+    );
     for f in &failures {
         eprintln!("failed: {f}");
     }

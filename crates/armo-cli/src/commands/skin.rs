@@ -1,6 +1,6 @@
 use std::path::PathBuf;
 
-use anyhow::{anyhow, Result};
+use anyhow::{Result, anyhow};
 use armo_core::{Model, Rig};
 use armo_pipeline::skinning_method;
 
@@ -31,7 +31,8 @@ pub fn run(args: Args) -> Result<()> {
     let method = skinning_method(&args.method, args.resolution)?;
     let mesh = armo_io::read_model(&args.mesh)?.mesh;
     let source = armo_io::read_model(&args.skeleton)?;
-    let skeleton = source.rig.ok_or_else(|| anyhow!("{}: holds no skeleton", args.skeleton.display()))?.skeleton;
+    let skeleton =
+        source.rig.ok_or_else(|| anyhow!("{}: holds no skeleton", args.skeleton.display()))?.skeleton;
     let skin = method.skin(&mesh, &skeleton)?;
     let model = Model { mesh, rig: Some(Rig { skeleton, skin }) };
     armo_io::write_model(&model, &args.output)?;
