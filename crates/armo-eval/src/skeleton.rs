@@ -157,17 +157,19 @@ fn nearest(p: Vec3, set: &[Vec3]) -> (usize, f32) {
         .expect("non-empty")
 }
 
-/// IoU, precision, recall of SPEC §2.5 for one set of GT tolerances.
+/// IoU, precision, recall of SPEC §2.5 for one set of GT tolerances. "Within tolerance" is
+/// `≤`, not `<`: a GT joint lying exactly on the surface has tolerance 0 and must still match
+/// itself (SPEC's `<` differs only on that measure-zero case).
 fn matching_scores(pred: &[Vec3], gt: &[Vec3], pairs: &[(usize, usize)], tol: &[f32]) -> (f64, f64, f64) {
-    let matched = pairs.iter().filter(|&&(i, k)| pred[i].distance(gt[k]) < tol[k]).count();
+    let matched = pairs.iter().filter(|&&(i, k)| pred[i].distance(gt[k]) <= tol[k]).count();
     let precise = pairs
         .iter()
         .filter(|&&(i, _)| {
             let (g, d) = nearest(pred[i], gt);
-            d < tol[g]
+            d <= tol[g]
         })
         .count();
-    let recalled = pairs.iter().filter(|&&(_, k)| nearest(gt[k], pred).1 < tol[k]).count();
+    let recalled = pairs.iter().filter(|&&(_, k)| nearest(gt[k], pred).1 <= tol[k]).count();
     let total = (pred.len() + gt.len()) as f64;
     (2.0 * matched as f64 / total, precise as f64 / pred.len() as f64, recalled as f64 / gt.len() as f64)
 }

@@ -1,25 +1,22 @@
 //! Geodesic distances through the solid voxels of a [`VoxelGrid`]: multi-source Dijkstra over
 //! the 26-neighbourhood, with edge lengths 1, √2 and √3 voxels (times the voxel size).
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
-use crate::VoxelGrid;
+use crate::{BucketQueue, VoxelGrid};
 
 /// Distances (in model units) from `sources` (voxel index, initial distance) to every solid
 /// voxel; `f32::INFINITY` where unreachable or not solid. Non-solid sources are ignored.
 pub fn distances(grid: &VoxelGrid, sources: &[(usize, f32)]) -> Vec<f32> {
     let mut dist = vec![f32::INFINITY; grid.cells.len()];
-    let mut heap = BinaryHeap::new();
+    let mut queue = BucketQueue::new(0.25 * grid.voxel);
     for &(s, d) in sources {
         if grid.is_solid(s) && d < dist[s] {
             dist[s] = d;
-            heap.push((Reverse(OrdF32(d)), s));
+            queue.push(d, s);
         }
     }
     let steps = neighbour_steps(grid.voxel);
     let [nx, ny, nz] = grid.dims;
-    while let Some((Reverse(OrdF32(d)), i)) = heap.pop() {
+    while let Some((d, i)) = queue.pop() {
         if d > dist[i] {
             continue;
         }
@@ -36,7 +33,7 @@ pub fn distances(grid: &VoxelGrid, sources: &[(usize, f32)]) -> Vec<f32> {
             let nd = d + len;
             if nd < dist[j] {
                 dist[j] = nd;
-                heap.push((Reverse(OrdF32(nd)), j));
+                queue.push(nd, j);
             }
         }
     }
@@ -57,15 +54,4 @@ pub fn neighbour_steps(voxel: f32) -> Vec<(isize, isize, isize, f32)> {
         }
     }
     steps
-}
-
-#[derive(Clone, Copy, PartialEq, PartialOrd)]
-struct OrdF32(f32);
-
-impl Eq for OrdF32 {}
-
-impl Ord for OrdF32 {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
-    }
 }

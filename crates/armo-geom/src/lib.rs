@@ -3,10 +3,12 @@
 //! voxelisation that tolerates open, intersecting and multi-part meshes) and [`geodesic`]
 //! distances through a grid's solid voxels.
 
+mod bucket_queue;
 pub mod geodesic;
 mod surface;
 mod tri_box;
 mod voxel;
 
+pub use bucket_queue::BucketQueue;
 pub use surface::SurfaceQuery;
 pub use voxel::{Cell, VoxelGrid};

@@ -185,7 +185,8 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
     let normals = (!builder.missing_normals && builder.normals.len() == builder.positions.len())
         .then_some(builder.normals);
     let mesh = Mesh { positions: builder.positions, triangles: builder.triangles, normals };
-    let rig = (!skeleton.is_empty()).then(|| Rig { skeleton, skin: Skin { influences: builder.influences } });
+    let rig =
+        (!skeleton.is_empty()).then_some(Rig { skeleton, skin: Skin { influences: builder.influences } });
     Ok(Imported { model: Model { mesh, rig }, warnings })
 }
 

@@ -49,7 +49,7 @@ impl BinBuilder {
         target: Option<json::buffer::Target>,
         bounds: Option<(serde_json::Value, serde_json::Value)>,
     ) -> json::Index<json::Accessor> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let view = self.root.push(json::buffer::View {
@@ -241,7 +241,7 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
     });
     b.root.scene = Some(scene);
 
-    while b.bin.len() % 4 != 0 {
+    while !b.bin.len().is_multiple_of(4) {
         b.bin.push(0);
     }
     b.root.push(json::Buffer {

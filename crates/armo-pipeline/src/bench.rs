@@ -42,7 +42,8 @@ pub fn star_creature(triangles: usize, joints: usize, limbs: usize) -> (Mesh, Sk
         }
         let mut parent = 0;
         // The joints other than the root, spread as evenly as possible over the limbs.
-        let per_limb_joints = ((joints.max(2) - 1) / limbs + usize::from(limb < (joints.max(2) - 1) % limbs)).max(1);
+        let per_limb_joints =
+            ((joints.max(2) - 1) / limbs + usize::from(limb < (joints.max(2) - 1) % limbs)).max(1);
         for j in 0..per_limb_joints {
             let s = (j + 1) as f32 / per_limb_joints as f32;
             skeleton.names.push(format!("limb{limb}_{j}"));

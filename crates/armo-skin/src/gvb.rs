@@ -17,7 +17,7 @@
 //! bones with the same falloff, so no vertex is left unweighted.
 
 use armo_core::{Influence, Mesh, Normalization, Skeleton, Skin, Vec3, top_k_of};
-use armo_geom::{VoxelGrid, geodesic::neighbour_steps};
+use armo_geom::{BucketQueue, VoxelGrid, geodesic::neighbour_steps};
 
 use crate::{Segment, SkinningError, SkinningMethod, check, owned_segments};
 
@@ -160,7 +160,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
 
     fn skin(&self, mesh: &Mesh, skeleton: &Skeleton) -> Result<Skin, SkinningError> {
         check(mesh, skeleton)?;
-        
+
         let space = Normalization::fit(mesh, 1.0);
         let vertices = space.apply_all(&mesh.positions);
         let bones = Skeleton { positions: space.apply_all(&skeleton.positions), ..skeleton.clone() };
@@ -192,7 +192,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
         }
         let steps = neighbour_steps(grid.voxel);
         let [nx, ny, nz] = grid.dims.map(|d| d as isize);
-        while let Some((v, joint, d)) = queue.pop() {
+        while let Some((d, (v, joint))) = queue.pop() {
             if labels.current(v as usize, joint) != Some(d) {
                 continue;
             }
@@ -226,43 +226,9 @@ impl SkinningMethod for GeodesicVoxelBinding {
     }
 }
 
-/// Dial's bucket queue: labels binned by distance in steps of a quarter voxel. Order inside a
-/// bin is arbitrary; the stale-label check makes that safe (a label that is improved later is
-/// pushed again), and every step is at least one voxel, so a pop never meets a later bin's
-/// label first by more than a bin. O(1) push and pop, and no float ordering needed.
-struct BucketQueue {
-    width: f32,
-    buckets: Vec<Vec<(u32, u16, f32)>>,
-    cursor: usize,
-}
-
-impl BucketQueue {
-    fn new(width: f32) -> Self {
-        Self { width, buckets: Vec::new(), cursor: 0 }
-    }
-
-    fn push(&mut self, v: u32, joint: u16, d: f32) {
-        let b = ((d / self.width) as usize).max(self.cursor);
-        if b >= self.buckets.len() {
-            self.buckets.resize_with(b + 1, Vec::new);
-        }
-        self.buckets[b].push((v, joint, d));
-    }
-
-    fn pop(&mut self) -> Option<(u32, u16, f32)> {
-        while self.cursor < self.buckets.len() {
-            if let Some(item) = self.buckets[self.cursor].pop() {
-                return Some(item);
-            }
-            self.cursor += 1;
-        }
-        None
-    }
-}
-
-fn push(labels: &mut Labels, queue: &mut BucketQueue, v: usize, joint: u16, d: f32) {
+fn push(labels: &mut Labels, queue: &mut BucketQueue<(u32, u16)>, v: usize, joint: u16, d: f32) {
     if labels.offer(v, joint, d) {
-        queue.push(v as u32, joint, d);
+        queue.push(d, (v as u32, joint));
     }
 }
 
