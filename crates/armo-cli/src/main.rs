@@ -26,6 +26,8 @@ enum Command {
     Rig(commands::rig::Args),
     Skin(commands::skin::Args),
     Eval(commands::eval::Args),
+    Render(commands::render::Args),
+    View(commands::view::Args),
     Inspect(commands::inspect::Args),
     Convert(commands::convert::Args),
     Bench(commands::bench::Args),
@@ -40,7 +42,9 @@ fn main() -> ExitCode {
     };
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("ARMO_LOG").unwrap_or_else(|_| level.into()),
+            // tiny-skia logs a warning per degenerate shape it skips; that is not the user's news.
+            tracing_subscriber::EnvFilter::try_from_env("ARMO_LOG")
+                .unwrap_or_else(|_| format!("{level},tiny_skia=error").into()),
         )
         .with_writer(std::io::stderr)
         .without_time()
@@ -49,6 +53,8 @@ fn main() -> ExitCode {
         Command::Rig(args) => commands::rig::run(args),
         Command::Skin(args) => commands::skin::run(args),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Render(args) => commands::render::run(args),
+        Command::View(args) => commands::view::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Convert(args) => commands::convert::run(args),
         Command::Bench(args) => commands::bench::run(args),

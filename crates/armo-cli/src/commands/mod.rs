@@ -2,8 +2,10 @@ pub mod bench;
 pub mod convert;
 pub mod eval;
 pub mod inspect;
+pub mod render;
 pub mod rig;
 pub mod skin;
+pub mod view;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
