@@ -14,19 +14,14 @@ pub fn distances(grid: &VoxelGrid, sources: &[(usize, f32)]) -> Vec<f32> {
             queue.push(d, s);
         }
     }
-    let steps = neighbour_steps(grid.voxel);
-    let [nx, ny, nz] = grid.dims;
+    let offsets = grid.neighbour_offsets();
     while let Some((d, i)) = queue.pop() {
         if d > dist[i] {
             continue;
         }
-        let [x, y, z] = grid.coords(i);
-        for &(dx, dy, dz, len) in &steps {
-            let (x2, y2, z2) = (x as isize + dx, y as isize + dy, z as isize + dz);
-            if x2 < 0 || y2 < 0 || z2 < 0 || x2 >= nx as isize || y2 >= ny as isize || z2 >= nz as isize {
-                continue;
-            }
-            let j = grid.index([x2 as usize, y2 as usize, z2 as usize]);
+        // Solid voxels are never on the border, so every neighbour index is in range.
+        for &(offset, len) in &offsets {
+            let j = (i as isize + offset) as usize;
             if !grid.is_solid(j) {
                 continue;
             }

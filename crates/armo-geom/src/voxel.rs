@@ -13,7 +13,8 @@ pub enum Cell {
     Interior,
 }
 
-/// A cubic-voxel grid over a mesh's bounding box (padded by one voxel on every side).
+/// A cubic-voxel grid over a mesh's bounding box (padded by at least 1.5 voxels on every side,
+/// so no solid voxel lies on the grid's border).
 #[derive(Clone, Debug)]
 pub struct VoxelGrid {
     pub dims: [usize; 3],
@@ -38,7 +39,9 @@ impl VoxelGrid {
         let (lo, hi) = mesh.bounds().unwrap_or((Vec3::ZERO, Vec3::ONE));
         let extent = (hi - lo).max_element().max(1e-6);
         let voxel = extent / resolution as f32;
-        let dims = ((hi - lo) / voxel).to_array().map(|d| d.ceil() as usize + 2);
+        // At least 1.5 voxels of padding on every side, so the border layer is never solid and
+        // neighbour walks need no bounds checks (see `neighbour_offsets`).
+        let dims = ((hi - lo) / voxel).to_array().map(|d| d.ceil() as usize + 3);
         // Centre the grid on the box so a mirror-symmetric mesh gets a mirror-symmetric grid.
         let span = Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32) * voxel;
         let origin = (lo + hi) * 0.5 - span * 0.5;
@@ -73,6 +76,17 @@ impl VoxelGrid {
     pub fn voxel_of(&self, p: Vec3) -> [usize; 3] {
         let q = (p - self.origin) / self.voxel;
         [0, 1, 2].map(|a| (q[a].floor().max(0.0) as usize).min(self.dims[a] - 1))
+    }
+
+    /// Index offsets of the 26 neighbours with their lengths, for voxels off the border (every
+    /// solid voxel is).
+    pub fn neighbour_offsets(&self) -> Vec<(isize, f32)> {
+        let (sx, sy) = (1isize, self.dims[0] as isize);
+        let sz = sy * self.dims[1] as isize;
+        crate::geodesic::neighbour_steps(self.voxel)
+            .into_iter()
+            .map(|(dx, dy, dz, len)| (dx * sx + dy * sy + dz * sz, len))
+            .collect()
     }
 
     pub fn is_solid(&self, index: usize) -> bool {

@@ -13,7 +13,7 @@ use armo_rig::SkeletonMethod;
 use armo_skin::SkinningMethod;
 
 pub use evaluate::{EvalSource, GroundTruth, evaluate};
-pub use methods::{SKELETON_METHODS, SKINNING_METHODS, skeleton_method, skinning_method};
+pub use methods::{SKELETON_METHODS, SKINNING_METHODS, SkinningOptions, skeleton_method, skinning_method};
 
 /// A rigged copy of `mesh`: a skeleton from `skeleton`, weights from `skinning`.
 pub fn rig(mesh: &Mesh, skeleton: &dyn SkeletonMethod, skinning: &dyn SkinningMethod) -> Result<Model> {

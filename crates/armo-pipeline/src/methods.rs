@@ -14,13 +14,29 @@ pub fn skeleton_method(name: &str) -> Result<Box<dyn SkeletonMethod>> {
     }
 }
 
-/// `resolution` overrides GVB's voxel resolution.
-pub fn skinning_method(name: &str, resolution: Option<usize>) -> Result<Box<dyn SkinningMethod>> {
+/// Overrides of a skinning method's defaults (today only GVB has options).
+#[derive(Clone, Debug, Default)]
+pub struct SkinningOptions {
+    pub resolution: Option<usize>,
+    pub falloff: Option<f32>,
+    pub max_influences: Option<usize>,
+}
+
+pub fn skinning_method(name: &str, options: &SkinningOptions) -> Result<Box<dyn SkinningMethod>> {
     match name {
         "gvb" => {
             let mut gvb = GeodesicVoxelBinding::default();
-            if let Some(r) = resolution {
-                gvb.resolution = r;
+            gvb.resolution = options.resolution.unwrap_or(gvb.resolution);
+            gvb.falloff = options.falloff.unwrap_or(gvb.falloff);
+            gvb.max_influences = options.max_influences.unwrap_or(gvb.max_influences);
+            if !(8..=1024).contains(&gvb.resolution) {
+                bail!("GVB resolution must be between 8 and 1024 voxels");
+            }
+            if !(0.0..=1.0).contains(&gvb.falloff) {
+                bail!("GVB falloff must be in [0, 1]");
+            }
+            if !(1..=8).contains(&gvb.max_influences) {
+                bail!("GVB max influences must be between 1 and 8");
             }
             Ok(Box::new(gvb))
         }

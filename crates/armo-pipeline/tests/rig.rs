@@ -3,14 +3,15 @@
 
 use std::path::Path;
 
-use armo_pipeline::{rig, skeleton_method, skinning_method};
+use armo_pipeline::{SkinningOptions, rig, skeleton_method, skinning_method};
 
 #[test]
 fn rigs_the_example_dino() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/dino.obj");
     let mesh = armo_io::read_model(&path).unwrap().mesh;
     let skeleton = skeleton_method("geometric").unwrap();
-    let skinning = skinning_method("gvb", Some(96)).unwrap();
+    let options = SkinningOptions { resolution: Some(96), ..Default::default() };
+    let skinning = skinning_method("gvb", &options).unwrap();
     let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref()).unwrap();
     let rig_ = model.rig.as_ref().unwrap();
     assert_eq!(rig_.skeleton.roots().len(), 1);
@@ -31,5 +32,7 @@ fn rigs_the_example_dino() {
 fn unknown_method_names_are_clear_errors() {
     let err = skeleton_method("magic").err().unwrap().to_string();
     assert!(err.contains("geometric"), "{err}");
-    assert!(skinning_method("heat", None).is_err());
+    assert!(skinning_method("heat", &SkinningOptions::default()).is_err());
+    let bad = SkinningOptions { falloff: Some(2.0), ..Default::default() };
+    assert!(skinning_method("gvb", &bad).is_err());
 }

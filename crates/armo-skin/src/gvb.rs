@@ -17,7 +17,7 @@
 //! bones with the same falloff, so no vertex is left unweighted.
 
 use armo_core::{Influence, Mesh, Normalization, Skeleton, Skin, Vec3, top_k_of};
-use armo_geom::{BucketQueue, VoxelGrid, geodesic::neighbour_steps};
+use armo_geom::{BucketQueue, VoxelGrid};
 
 use crate::{Segment, SkinningError, SkinningMethod, check, owned_segments};
 
@@ -190,19 +190,15 @@ impl SkinningMethod for GeodesicVoxelBinding {
                 );
             }
         }
-        let steps = neighbour_steps(grid.voxel);
-        let [nx, ny, nz] = grid.dims.map(|d| d as isize);
+        let offsets = grid.neighbour_offsets();
         while let Some((d, (v, joint))) = queue.pop() {
             if labels.current(v as usize, joint) != Some(d) {
                 continue;
             }
-            let [x, y, z] = grid.coords(cell_of_slot[v as usize]).map(|c| c as isize);
-            for &(dx, dy, dz, len) in &steps {
-                let (x2, y2, z2) = (x + dx, y + dy, z + dz);
-                if x2 < 0 || y2 < 0 || z2 < 0 || x2 >= nx || y2 >= ny || z2 >= nz {
-                    continue;
-                }
-                let n = slot[grid.index([x2 as usize, y2 as usize, z2 as usize])];
+            // Solid voxels are never on the border, so every neighbour index is in range.
+            let cell = cell_of_slot[v as usize] as isize;
+            for &(offset, len) in &offsets {
+                let n = slot[(cell + offset) as usize];
                 if n != NO_SLOT {
                     push(&mut labels, &mut queue, n as usize, joint, d + len);
                 }

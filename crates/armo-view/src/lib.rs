@@ -1,5 +1,5 @@
 //! armo-view owns `armo view`: an HTTP server bound to 127.0.0.1 that serves one model as GLB
-//! (written by armo-io, so any input format works) and a page built on a vendored three.js
+//! (a `.glb` as it is, keeping its animations; anything else written by armo-io) and a page built on a vendored three.js
 //! (`assets/three`, no CDN) where the user orbits the model, clicks a joint to see its weights
 //! as a heat map, rotates joints to try the deformation and plays the file's animations.
 //!
@@ -7,6 +7,7 @@
 //! headless-Chromium test reads.
 
 use std::net::SocketAddr;
+use std::path::Path;
 
 use armo_core::Model;
 use axum::Router;
@@ -46,15 +47,47 @@ fn respond(content_type: &'static str, body: Vec<u8>) -> Response {
     ([(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, "no-store")], body).into_response()
 }
 
-/// The page's routes for `model` (its GLB is encoded once, up front).
-pub fn router(model: &Model, title: &str) -> Result<Router, String> {
-    let glb = armo_io::glb_bytes(model, &armo_io::GlbOptions::default())?;
-    let info = serde_json::json!({
-        "title": title,
-        "joints": model.skeleton().map_or(0, |s| s.len()),
-        "vertices": model.mesh.vertex_count(),
-    })
-    .to_string();
+/// What the page shows: a GLB and a few facts about it.
+#[derive(Clone, Debug)]
+pub struct Page {
+    pub glb: Vec<u8>,
+    pub title: String,
+    pub joints: usize,
+    pub vertices: usize,
+}
+
+impl Page {
+    /// A page for `model`, encoded as armo's GLB.
+    pub fn from_model(model: &Model, title: &str) -> Result<Self, String> {
+        Ok(Self {
+            glb: armo_io::glb_bytes(model, &armo_io::GlbOptions::default())?,
+            title: title.to_string(),
+            joints: model.skeleton().map_or(0, |s| s.len()),
+            vertices: model.mesh.vertex_count(),
+        })
+    }
+
+    /// A page for a `.glb` file, served as it is so its animations and materials come along
+    /// (after checking that armo reads it).
+    pub fn from_glb_file(path: &Path) -> Result<Self, armo_io::IoError> {
+        let model = armo_io::read_model(path)?;
+        let glb =
+            std::fs::read(path).map_err(|e| armo_io::IoError::Io { path: path.to_owned(), source: e })?;
+        let title = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        Ok(Self {
+            glb,
+            title,
+            joints: model.skeleton().map_or(0, |s| s.len()),
+            vertices: model.mesh.vertex_count(),
+        })
+    }
+}
+
+/// The page's routes.
+pub fn router(page: Page) -> Router {
+    let info = serde_json::json!({ "title": page.title, "joints": page.joints, "vertices": page.vertices })
+        .to_string();
+    let glb = page.glb;
     let mut router = Router::new()
         .route("/model.glb", get(move || async move { respond("model/gltf-binary", glb.clone()) }))
         .route(
@@ -64,17 +97,16 @@ pub fn router(model: &Model, title: &str) -> Result<Router, String> {
     for &(path, content_type, bytes) in ASSETS {
         router = router.route(path, get(move || async move { respond(content_type, bytes.to_vec()) }));
     }
-    Ok(router.fallback(|| async { (StatusCode::NOT_FOUND, "not found") }))
+    router.fallback(|| async { (StatusCode::NOT_FOUND, "not found") })
 }
 
 /// Binds 127.0.0.1:`port` (0: any free port) and returns the address and the server future.
 pub async fn bind(
-    model: &Model,
-    title: &str,
+    page: Page,
     port: u16,
 ) -> std::io::Result<(SocketAddr, impl std::future::Future<Output = std::io::Result<()>> + use<>)> {
-    let router = router(model, title).map_err(std::io::Error::other)?;
     let listener = tokio::net::TcpListener::bind(("127.0.0.1", port)).await?;
     let addr = listener.local_addr()?;
+    let router = router(page);
     Ok((addr, async move { axum::serve(listener, router).await }))
 }

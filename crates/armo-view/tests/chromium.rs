@@ -55,7 +55,8 @@ fn page_loads_the_rig_in_chromium() {
     let model = armo_io::read_model(&path).unwrap();
     let joints = model.skeleton().unwrap().len();
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let (addr, server) = runtime.block_on(armo_view::bind(&model, "dino", 0)).unwrap();
+    let page = armo_view::Page::from_glb_file(&path).unwrap();
+    let (addr, server) = runtime.block_on(armo_view::bind(page, 0)).unwrap();
     assert!(addr.ip().is_loopback());
     runtime.spawn(server);
     let url = format!("http://{addr}/");
@@ -65,7 +66,8 @@ fn page_loads_the_rig_in_chromium() {
     assert_eq!(status_attr(&dom, "bones"), joints.to_string());
     let nonblank: f64 = status_attr(&dom, "nonblank").parse().unwrap();
     assert!(nonblank > 0.01, "canvas looks blank: {nonblank}");
-    assert_eq!(status_attr(&dom, "red").parse::<f64>().unwrap(), 0.0, "nothing selected, nothing red");
+    // The file's own materials may hold a little red; selecting a joint must add a lot more.
+    let red_before: f64 = status_attr(&dom, "red").parse().unwrap();
 
     // Select the joint that carries the most weight and bend it: its weights show in red.
     // (three.js strips `.[]:/` from node names and turns spaces into `_`.)
@@ -84,7 +86,8 @@ fn page_loads_the_rig_in_chromium() {
         .collect();
     let dom = run_chromium(&format!("{url}?select={heaviest}&rx=40"), &["--dump-dom"]);
     assert_eq!(status_attr(&dom, "selected"), name);
-    assert!(status_attr(&dom, "red").parse::<f64>().unwrap() > 0.001, "{dom}");
+    let red_after: f64 = status_attr(&dom, "red").parse().unwrap();
+    assert!(red_after > red_before + 0.005, "weights not shown: red {red_before} → {red_after}");
 
     let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/armo-view-test");
     std::fs::create_dir_all(&shots).unwrap();

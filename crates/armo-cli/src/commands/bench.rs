@@ -35,7 +35,9 @@ pub fn run(args: Args) -> Result<()> {
     match args.what {
         What::Skin { triangles, joints, resolution, method, repeat } => {
             let (mesh, skeleton) = star_creature(triangles, joints, 6);
-            let method = skinning_method(&method, Some(resolution))?;
+            let options =
+                armo_pipeline::SkinningOptions { resolution: Some(resolution), ..Default::default() };
+            let method = skinning_method(&method, &options)?;
             let before = peak_memory_bytes();
             let mut times = Vec::new();
             for _ in 0..repeat.max(1) {

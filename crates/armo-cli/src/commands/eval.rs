@@ -29,9 +29,8 @@ pub struct Args {
     /// Run this skinning method on each GT mesh with its GT skeleton and report SPEC §3 figures.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
     skin_method: Option<String>,
-    /// Voxel resolution for --skin-method gvb.
-    #[arg(long)]
-    resolution: Option<usize>,
+    #[command(flatten)]
+    gvb: super::GvbArgs,
     /// With --pred: also compare the predicted weights (the predictions must keep the GT mesh
     /// and skeleton).
     #[arg(long)]
@@ -47,7 +46,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let gt = GroundTruth::open(&args.gt, args.split.as_deref())?;
     let skeleton = args.method.as_deref().map(skeleton_method).transpose()?;
-    let skinning = args.skin_method.as_deref().map(|m| skinning_method(m, args.resolution)).transpose()?;
+    let skinning =
+        args.skin_method.as_deref().map(|m| skinning_method(m, &args.gvb.options())).transpose()?;
     let source = match (&args.pred, &skeleton, &skinning) {
         (Some(dir), None, None) => EvalSource::Predictions(dir.clone()),
         (None, None, None) => bail!("say what to evaluate: --pred DIR, --method NAME or --skin-method NAME"),

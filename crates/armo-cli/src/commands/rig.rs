@@ -29,9 +29,8 @@ pub struct Args {
     /// inverse-distance and nearest-bone are simpler baselines.
     #[arg(long, default_value = "gvb", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
     skinning: String,
-    /// Voxel resolution of GVB (voxels along the longest side).
-    #[arg(long)]
-    resolution: Option<usize>,
+    #[command(flatten)]
+    gvb: super::GvbArgs,
 }
 
 fn is_mesh(path: &Path) -> bool {
@@ -41,7 +40,7 @@ fn is_mesh(path: &Path) -> bool {
 
 pub fn run(args: Args) -> Result<()> {
     let skeleton = skeleton_method(&args.method)?;
-    let skinning = skinning_method(&args.skinning, args.resolution)?;
+    let skinning = skinning_method(&args.skinning, &args.gvb.options())?;
     let rig_file = |input: &Path, output: &Path| -> Result<()> {
         let mesh = armo_io::read_model(input)?.mesh;
         let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref())

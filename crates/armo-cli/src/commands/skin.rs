@@ -22,13 +22,12 @@ pub struct Args {
     /// gvb (Geodesic Voxel Binding), inverse-distance or nearest-bone.
     #[arg(long, default_value = "gvb", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
     method: String,
-    /// Voxel resolution of GVB (voxels along the longest side).
-    #[arg(long)]
-    resolution: Option<usize>,
+    #[command(flatten)]
+    gvb: super::GvbArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let method = skinning_method(&args.method, args.resolution)?;
+    let method = skinning_method(&args.method, &args.gvb.options())?;
     let mesh = armo_io::read_model(&args.mesh)?.mesh;
     let source = armo_io::read_model(&args.skeleton)?;
     let skeleton =

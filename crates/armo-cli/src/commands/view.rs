@@ -17,11 +17,18 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let model = armo_io::read_model(&args.file)?;
-    let title = args.file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+    let is_glb = args.file.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let page = if is_glb {
+        armo_view::Page::from_glb_file(&args.file)?
+    } else {
+        let model = armo_io::read_model(&args.file)?;
+        let title = args.file.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        armo_view::Page::from_model(&model, &title)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?
+    };
     let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build()?;
     runtime.block_on(async {
-        let (addr, server) = armo_view::bind(&model, &title, args.port)
+        let (addr, server) = armo_view::bind(page, args.port)
             .await
             .with_context(|| format!("cannot listen on 127.0.0.1:{}", args.port))?;
         eprintln!("viewing {} at http://{addr}/ (Ctrl-C to stop)", args.file.display());
