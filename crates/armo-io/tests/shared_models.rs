@@ -2,12 +2,11 @@
 //! export → import (GLB and RigNet txt); exported GLBs pass Khronos gltf-validator and load in
 //! three.js with one SkinnedMesh and the right bone count.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 use armo_core::{MAX_GLTF_INFLUENCES, Model};
 use armo_io::{read_model, write_model};
-use armo_testkit::shared_manifest;
+use armo_testkit::{check_glbs_with_js, shared_manifest};
 
 fn load_all() -> Vec<(String, Model)> {
     let manifest = shared_manifest();
@@ -84,22 +83,6 @@ fn glb_and_rignet_round_trips_preserve_the_rig() {
     }
 }
 
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// Runs tests/js/check_glb.mjs (gltf-validator + three.js GLTFLoader) on `files`.
-fn check_with_js(files: &[PathBuf]) -> Vec<serde_json::Value> {
-    let js = workspace_root().join("tests/js");
-    assert!(
-        js.join("node_modules/gltf-validator").is_dir() && js.join("node_modules/three").is_dir(),
-        "run `npm ci --prefix tests/js` first (installs gltf-validator and three)"
-    );
-    let out = Command::new("node").arg(js.join("check_glb.mjs")).args(files).output().expect("node runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
-}
-
 #[test]
 fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
     let dir = tempfile::tempdir().unwrap();
@@ -112,7 +95,7 @@ fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
             path
         })
         .collect();
-    let reports = check_with_js(&files);
+    let reports = check_glbs_with_js(&files);
     assert_eq!(reports.len(), models.len());
     for ((id, model), report) in models.iter().zip(&reports) {
         assert_eq!(report["errors"], 0, "{id}: {}", report["messages"]);

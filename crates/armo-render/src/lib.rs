@@ -15,6 +15,9 @@ pub enum View {
     Side,
     /// Looking down −y: x to the right, −z up.
     Top,
+    /// From the front-right and a little above (40° round, 20° up): shows a creature's depth,
+    /// the default for contact sheets.
+    ThreeQuarter,
 }
 
 impl View {
@@ -23,6 +26,7 @@ impl View {
             "front" => Some(Self::Front),
             "side" => Some(Self::Side),
             "top" => Some(Self::Top),
+            "three-quarter" | "3q" => Some(Self::ThreeQuarter),
             _ => None,
         }
     }
@@ -33,6 +37,16 @@ impl View {
             View::Front => (Vec3::X, Vec3::Y, Vec3::Z),
             View::Side => (-Vec3::Z, Vec3::Y, Vec3::X),
             View::Top => (Vec3::X, -Vec3::Z, Vec3::Y),
+            View::ThreeQuarter => {
+                let (azimuth, elevation) = (40f32.to_radians(), 20f32.to_radians());
+                let toward = Vec3::new(
+                    azimuth.sin() * elevation.cos(),
+                    elevation.sin(),
+                    azimuth.cos() * elevation.cos(),
+                );
+                let right = Vec3::Y.cross(toward).normalize();
+                (right, toward.cross(right), toward)
+            }
         }
     }
 }

@@ -1,7 +1,8 @@
 //! armo-testkit owns what armo's tests share: the location of the real rigged models in
 //! `shared/data/rigged` (SPEC §6) and small hand-built fixtures.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use armo_core::{Influence, Mesh, Model, Rig, Skeleton, Skin, Vec3};
 use armo_io::manifest::Manifest;
@@ -68,4 +69,21 @@ pub fn rigged_tube(length: f32, rings: usize, joints: usize) -> Model {
         })
         .collect();
     Model { mesh, rig: Some(Rig { skeleton, skin: Skin { influences } }) }
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Runs tests/js/check_glb.mjs (Khronos gltf-validator + three.js GLTFLoader) on `files`: one
+/// JSON report per file (`errors`, `warnings`, `messages`, `skinnedMeshes`, `bones`, `vertices`).
+pub fn check_glbs_with_js(files: &[PathBuf]) -> Vec<serde_json::Value> {
+    let js = workspace_root().join("tests/js");
+    assert!(
+        js.join("node_modules/gltf-validator").is_dir() && js.join("node_modules/three").is_dir(),
+        "run `npm ci --prefix tests/js` first (installs gltf-validator and three)"
+    );
+    let out = Command::new("node").arg(js.join("check_glb.mjs")).args(files).output().expect("node runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }

@@ -5,6 +5,7 @@ pub mod inspect;
 pub mod render;
 pub mod rig;
 pub mod skin;
+pub mod synth;
 pub mod view;
 
 use indicatif::{ProgressBar, ProgressStyle};

@@ -17,7 +17,7 @@ pub struct Args {
     /// Output PNG.
     #[arg(short, long)]
     output: PathBuf,
-    /// Comma-separated views: front, side, top (a contact sheet uses the first).
+    /// Comma-separated views: front, side, top, three-quarter (a contact sheet uses the first).
     #[arg(long, default_value = "front,side")]
     views: String,
     /// Colour the mesh by this joint's weights (name or index); single file only.
@@ -35,7 +35,10 @@ pub fn run(args: Args) -> Result<()> {
     let views: Vec<View> = args
         .views
         .split(',')
-        .map(|v| View::parse(v.trim()).ok_or_else(|| anyhow!("unknown view {v:?}; use front, side or top")))
+        .map(|v| {
+            View::parse(v.trim())
+                .ok_or_else(|| anyhow!("unknown view {v:?}; use front, side, top or three-quarter"))
+        })
         .collect::<Result<_>>()?;
     if !(16..=4096).contains(&args.size) {
         bail!("--size must be between 16 and 4096");

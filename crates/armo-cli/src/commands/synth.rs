@@ -1,0 +1,77 @@
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, anyhow, bail};
+use armo_synth::{Category, SynthConfig, generate};
+use rayon::prelude::*;
+
+/// Generate procedural rigged shapes (mesh, skeleton, exact skin weights) for training and tests.
+///
+/// Writes DIR/CATEGORY/ID.glb and DIR/manifest.csv (the same columns as the shared models'
+/// manifest, so `armo eval --gt DIR` and the dataset tools read it). The same seed always gives
+/// the same files. Examples:
+///   armo synth --category all --count 80 --seed 1 --out synth/
+///   armo synth --category bird --count 10 --out birds/
+#[derive(clap::Args)]
+pub struct Args {
+    /// One of complex_character, simple_character, animal, marine, bird, insect, plant, other,
+    /// or all (categories take turns).
+    #[arg(long, default_value = "all")]
+    category: String,
+    /// How many models.
+    #[arg(long, default_value_t = 16)]
+    count: usize,
+    /// First seed; model k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder (created if needed).
+    #[arg(long)]
+    out: PathBuf,
+    /// Output format (glb; Parquet shards come with the dataset builder).
+    #[arg(long, default_value = "glb", value_parser = ["glb"])]
+    format: String,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let categories: Vec<Category> = if args.category == "all" {
+        Category::ALL.to_vec()
+    } else {
+        vec![Category::parse(&args.category).ok_or_else(|| anyhow!("unknown category {:?}", args.category))?]
+    };
+    if args.count == 0 {
+        bail!("--count must be at least 1");
+    }
+    let config = SynthConfig::default();
+    let bar = super::progress(args.count, "generating");
+    let rows: Vec<Result<String>> = (0..args.count)
+        .into_par_iter()
+        .map(|k| {
+            let category = categories[k % categories.len()];
+            let sample = generate(category, args.seed + k as u64, &config);
+            let file = format!("{}/{}.glb", category.as_str(), sample.id);
+            let path = args.out.join(&file);
+            std::fs::create_dir_all(path.parent().expect("has a folder"))
+                .with_context(|| format!("{}: cannot create", path.display()))?;
+            armo_io::write_model(&sample.model, &path)?;
+            bar.inc(1);
+            let joints = sample.model.skeleton().map_or(0, |s| s.len());
+            Ok(format!(
+                "{},{file},{},{},{},{joints},generated,armo-synth {}\n",
+                sample.id,
+                category.as_str(),
+                sample.model.mesh.vertex_count(),
+                sample.model.mesh.triangles.len(),
+                sample.kind
+            ))
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut csv = String::from("id,file,category,vertices,triangles,joints,license,notes\n");
+    for row in rows {
+        let _ = write!(csv, "{}", row?);
+    }
+    let manifest = args.out.join("manifest.csv");
+    armo_io::write_atomic(&manifest, |w| w.write_all(csv.as_bytes()))?;
+    eprintln!("wrote {} models and {}", args.count, manifest.display());
+    Ok(())
+}

@@ -1,0 +1,134 @@
+//! armo-synth owns the procedural generator of rigged shapes (the stand-in for the paper's
+//! unpublished OmniRig data). A [`Category`] builder lays out a skeleton with random proportions
+//! and rest pose and dresses each bone in primitives (tapered capsules, ellipsoids, rounded
+//! boxes); the primitives are blended into one smooth implicit surface (a soft minimum of their
+//! signed distances) and meshed by surface nets. Skin weights come from the same blend: a
+//! vertex's weight for a joint is that joint's share of the soft minimum, so they are smooth
+//! across joints, exact for the shape, and deform it the way it was built.
+//!
+//! [`generate`] makes one sample from (category, seed); [`SampleStream`] streams samples with
+//! categories balanced, for training without touching disk.
+
+mod blueprint;
+mod categories;
+mod mesher;
+
+use armo_core::{Model, Rig};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+
+pub use blueprint::{Blueprint, Part, Shape};
+
+/// The paper's eight categories (SPEC §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Category {
+    ComplexCharacter,
+    SimpleCharacter,
+    Animal,
+    Marine,
+    Bird,
+    Insect,
+    Plant,
+    Other,
+}
+
+impl Category {
+    pub const ALL: [Category; 8] = [
+        Category::ComplexCharacter,
+        Category::SimpleCharacter,
+        Category::Animal,
+        Category::Marine,
+        Category::Bird,
+        Category::Insect,
+        Category::Plant,
+        Category::Other,
+    ];
+
+    /// The manifest name (`complex_character`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Category::ComplexCharacter => "complex_character",
+            Category::SimpleCharacter => "simple_character",
+            Category::Animal => "animal",
+            Category::Marine => "marine",
+            Category::Bird => "bird",
+            Category::Insect => "insect",
+            Category::Plant => "plant",
+            Category::Other => "other",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Category> {
+        Category::ALL.into_iter().find(|c| c.as_str() == name)
+    }
+}
+
+/// Generator settings.
+#[derive(Clone, Debug)]
+pub struct SynthConfig {
+    /// Surface-nets cells along the longest side are drawn from this range (sets the triangle
+    /// count: about 1k to 40k).
+    pub resolution: (usize, usize),
+    /// Joints are capped here (SPEC §4: at most 100).
+    pub max_joints: usize,
+}
+
+impl Default for SynthConfig {
+    fn default() -> Self {
+        Self { resolution: (44, 100), max_joints: 100 }
+    }
+}
+
+/// One generated model.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    pub id: String,
+    pub category: Category,
+    /// What the builder made (e.g. "octopus", "tree").
+    pub kind: &'static str,
+    pub model: Model,
+}
+
+/// The sample of `category` for `seed`: the same inputs always give the same sample.
+pub fn generate(category: Category, seed: u64, config: &SynthConfig) -> Sample {
+    // Mix the category in, so seed 0 of two categories are unrelated draws.
+    let mut rng = StdRng::seed_from_u64(seed ^ (category as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let (kind, blueprint) = categories::build(category, &mut rng, config.max_joints);
+    let (mesh, skin) = mesher::mesh(&blueprint, &mut rng, config);
+    let skeleton = blueprint.skeleton();
+    Sample {
+        id: format!("{}_{seed:06}", category.as_str()),
+        category,
+        kind,
+        model: Model { mesh, rig: Some(Rig { skeleton, skin }) },
+    }
+}
+
+/// An endless stream of samples, cycling through `categories` (class-balanced), seeds counting
+/// up from `first_seed`.
+pub struct SampleStream {
+    categories: Vec<Category>,
+    next: u64,
+    config: SynthConfig,
+}
+
+impl SampleStream {
+    pub fn new(categories: Vec<Category>, first_seed: u64, config: SynthConfig) -> Self {
+        assert!(!categories.is_empty(), "at least one category");
+        Self { categories, next: first_seed, config }
+    }
+}
+
+impl Iterator for SampleStream {
+    type Item = Sample;
+
+    fn next(&mut self) -> Option<Sample> {
+        let n = self.categories.len() as u64;
+        let category = self.categories[(self.next % n) as usize];
+        let sample = generate(category, self.next / n, &self.config);
+        self.next += 1;
+        Some(sample)
+    }
+}
