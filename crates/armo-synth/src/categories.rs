@@ -42,8 +42,32 @@ pub(crate) fn build(category: Category, rng: &mut StdRng, max_joints: usize) -> 
             _ => tentacle_monster(&mut b, rng),
         },
     };
+    // Rig density varies as in real assets: some rigs skip minor joints (one bone then spans
+    // two segments). Finger joints stay, so complex characters keep their 3-joint fingers.
+    let drop = [0.0, 0.0, 0.15, 0.3][rng.random_range(0..4)];
+    let keep: Vec<bool> = (0..b.len())
+        .map(|j| b.parents[j].is_none() || b.names[j].contains("finger") || !rng.random_bool(drop))
+        .collect();
+    drop_joints(&mut b, &keep);
     truncate(&mut b, max_joints);
     (kind, b)
+}
+
+/// Removes the joints not kept: children and parts move to the nearest kept ancestor.
+fn drop_joints(b: &mut Blueprint, keep: &[bool]) {
+    let (skeleton, new_index) = b.skeleton().retain(keep);
+    let kept_ancestor = |mut j: usize| loop {
+        if let Some(n) = new_index[j] {
+            return n;
+        }
+        j = b.parents[j].expect("roots are kept");
+    };
+    for part in &mut b.parts {
+        part.owner = kept_ancestor(part.owner);
+    }
+    b.names = skeleton.names;
+    b.positions = skeleton.positions;
+    b.parents = skeleton.parents;
 }
 
 /// Keeps the first `max` joints (builders add parents first) and the parts they own.

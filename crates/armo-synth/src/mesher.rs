@@ -9,21 +9,31 @@ use rand::rngs::StdRng;
 
 use crate::{Blueprint, Part, SynthConfig};
 
+/// Most triangles a sample may have.
+const MAX_TRIANGLES: usize = 48_000;
+
 /// Beyond this many blend radii a part's contribution to the soft minimum is negligible.
 const REACH: f32 = 6.0;
 
 pub(crate) fn mesh(blueprint: &Blueprint, rng: &mut StdRng, config: &SynthConfig) -> (Mesh, Skin) {
     let (lo_res, hi_res) = config.resolution;
-    let resolution = rng.random_range(lo_res..=hi_res.max(lo_res));
+    let mut resolution = rng.random_range(lo_res..=hi_res.max(lo_res)) as f32;
     let k = blueprint.blend.max(1e-3);
     let body: Vec<&Part> = blueprint.parts.iter().filter(|p| !p.separate).collect();
     let (lo, hi) = union_bounds(&body);
-    let cell = (hi - lo).max_element() / resolution as f32;
-    let mut mesh = surface(&body, k, cell);
-    // Separate parts: their own surfaces, overlapping the body (several components).
-    for part in blueprint.parts.iter().filter(|p| p.separate) {
-        mesh.append(&surface(&[part], k, cell));
-    }
+    let mut mesh = loop {
+        let cell = (hi - lo).max_element() / resolution;
+        let mut mesh = surface(&body, k, cell);
+        // Separate parts: their own surfaces, overlapping the body (several components).
+        for part in blueprint.parts.iter().filter(|p| p.separate) {
+            mesh.append(&surface(&[part], k, cell));
+        }
+        // Stay within the triangle budget: coarser cells for large or spiky shapes.
+        if mesh.triangles.len() <= MAX_TRIANGLES || resolution < 16.0 {
+            break mesh;
+        }
+        resolution *= 0.8;
+    };
     // Some assets are not watertight: cut a hole around a random vertex now and then.
     if rng.random_bool(0.15) && !mesh.positions.is_empty() {
         let centre = mesh.positions[rng.random_range(0..mesh.positions.len())];

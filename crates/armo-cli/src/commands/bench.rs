@@ -15,6 +15,14 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 enum What {
+    /// Generator throughput (samples/s, streamed in memory, nothing written) and the distribution
+    /// of joints, triangles and kinds per category.
+    Synth {
+        #[arg(long, default_value_t = 10_000)]
+        count: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
     /// Time and peak memory of a skinning method on a synthetic star-shaped creature.
     Skin {
         #[arg(long, default_value_t = 50_000)]
@@ -33,6 +41,7 @@ enum What {
 
 pub fn run(args: Args) -> Result<()> {
     match args.what {
+        What::Synth { count, seed } => synth(count, seed),
         What::Skin { triangles, joints, resolution, method, repeat } => {
             let (mesh, skeleton) = star_creature(triangles, joints, 6);
             let options =
@@ -68,7 +77,69 @@ pub fn run(args: Args) -> Result<()> {
                     b as f64 / 1048576.0
                 );
             }
+            Ok(())
         }
+    }
+}
+
+/// (category, kind, joints, triangles) of one generated sample.
+type SampleStats = (armo_synth::Category, &'static str, usize, usize);
+
+fn synth(count: usize, seed: u64) -> Result<()> {
+    use armo_synth::{Category, SampleStream, SynthConfig};
+    use rayon::prelude::*;
+    use std::collections::BTreeMap;
+
+    let start = Instant::now();
+    // Seeds are split over the threads; each stream is class-balanced on its own.
+    let threads = rayon::current_num_threads().max(1);
+    let per_thread = count.div_ceil(threads);
+    let stats: Vec<SampleStats> = (0..threads)
+        .into_par_iter()
+        .flat_map_iter(|t| {
+            SampleStream::new(Category::ALL.to_vec(), seed + (t * per_thread) as u64, SynthConfig::default())
+                .take(per_thread.min(count.saturating_sub(t * per_thread)))
+                .map(|s| {
+                    (
+                        s.category,
+                        s.kind,
+                        s.model.skeleton().map_or(0, |k| k.len()),
+                        s.model.mesh.triangles.len(),
+                    )
+                })
+        })
+        .collect();
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "{} samples in {seconds:.1} s: {:.1} samples/s on {threads} threads",
+        stats.len(),
+        stats.len() as f64 / seconds
+    );
+    println!(
+        "\n| category | samples | joints min / median / max | triangles min / median / max | kinds |\n|---|---|---|---|---|"
+    );
+    let mut rows: Vec<(String, Vec<&SampleStats>)> = Category::ALL
+        .iter()
+        .map(|c| (c.as_str().to_string(), stats.iter().filter(|s| s.0 == *c).collect()))
+        .collect();
+    rows.push(("all".into(), stats.iter().collect()));
+    for (name, items) in rows {
+        if items.is_empty() {
+            continue;
+        }
+        let quantiles = |mut v: Vec<usize>| {
+            v.sort_unstable();
+            (v[0], v[v.len() / 2], v[v.len() - 1])
+        };
+        let (j0, j1, j2) = quantiles(items.iter().map(|s| s.2).collect());
+        let (t0, t1, t2) = quantiles(items.iter().map(|s| s.3).collect());
+        let mut kinds: BTreeMap<&str, usize> = BTreeMap::new();
+        for s in &items {
+            *kinds.entry(s.1).or_default() += 1;
+        }
+        let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let kinds = if name == "all" { format!("{} kinds", kinds.len()) } else { kinds.join(", ") };
+        println!("| {name} | {} | {j0} / {j1} / {j2} | {t0} / {t1} / {t2} | {kinds} |", items.len());
     }
     Ok(())
 }

@@ -27,9 +27,40 @@ pub struct Args {
     /// Output folder (created if needed).
     #[arg(long)]
     out: PathBuf,
-    /// Output format (glb; Parquet shards come with the dataset builder).
-    #[arg(long, default_value = "glb", value_parser = ["glb"])]
+    /// glb: one file per model plus manifest.csv. parquet: shards of up to 1000 models,
+    /// DIR/synth-00000.parquet, … (schema in the armo-data crate), for training at scale.
+    #[arg(long, default_value = "glb", value_parser = ["glb", "parquet"])]
     format: String,
+}
+
+const SHARD: usize = 1000;
+
+fn write_parquet_shards(args: &Args, categories: &[Category], config: &SynthConfig) -> Result<()> {
+    std::fs::create_dir_all(&args.out).with_context(|| format!("{}: cannot create", args.out.display()))?;
+    let bar = super::progress(args.count, "generating");
+    let shards = args.count.div_ceil(SHARD);
+    for shard in 0..shards {
+        let range = shard * SHARD..((shard + 1) * SHARD).min(args.count);
+        let records: Vec<armo_data::Record> = range
+            .into_par_iter()
+            .map(|k| {
+                let category = categories[k % categories.len()];
+                let sample = generate(category, args.seed + k as u64, config);
+                bar.inc(1);
+                armo_data::Record {
+                    id: sample.id,
+                    category: category.as_str().to_string(),
+                    source: format!("armo-synth {}", sample.kind),
+                    model: sample.model,
+                }
+            })
+            .collect();
+        let path = args.out.join(format!("synth-{shard:05}.parquet"));
+        armo_data::write_parquet(&path, &records, 64)?;
+    }
+    bar.finish_and_clear();
+    eprintln!("wrote {} models in {shards} Parquet shards to {}", args.count, args.out.display());
+    Ok(())
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -42,6 +73,9 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--count must be at least 1");
     }
     let config = SynthConfig::default();
+    if args.format == "parquet" {
+        return write_parquet_shards(&args, &categories, &config);
+    }
     let bar = super::progress(args.count, "generating");
     let rows: Vec<Result<String>> = (0..args.count)
         .into_par_iter()
