@@ -54,6 +54,7 @@ impl SkeletonMethod for Geometric {
             return Err(RigError::EmptyMesh);
         }
         let space = Normalization::model_space(mesh);
+        let (lo, hi) = mesh.bounds().ok_or(RigError::EmptyMesh)?;
         let model = Mesh::new(space.apply_all(&mesh.positions), mesh.triangles.clone());
         let grid = VoxelGrid::solid(&model, self.resolution);
         if grid.solid_count() == 0 {
@@ -71,7 +72,9 @@ impl SkeletonMethod for Geometric {
         }
         let skeleton = Skeleton {
             names: (0..nodes.len()).map(|i| format!("joint{i}")).collect(),
-            positions: nodes.iter().map(|n| space.invert(n.position)).collect(),
+            // Voxel centroids can sit up to half a voxel outside the surface; a joint outside
+            // the mesh's box is never wanted, so clamp into it.
+            positions: nodes.iter().map(|n| space.invert(n.position).clamp(lo, hi)).collect(),
             parents: nodes.iter().map(|n| n.parent).collect(),
         };
         let (mut skeleton, _) = skeleton.retain(&kept);
