@@ -48,10 +48,16 @@ pub(crate) fn build(category: Category, rng: &mut StdRng, max_joints: usize) -> 
     let keep: Vec<bool> = (0..b.len())
         .map(|j| b.parents[j].is_none() || b.names[j].contains("finger") || !rng.random_bool(drop))
         .collect();
-    drop_joints(&mut b, &keep);
+    // Small rigs keep all their joints: a skeleton needs at least one bone.
+    if keep.iter().filter(|k| **k).count() >= MIN_JOINTS.max(b.len() / 2) {
+        drop_joints(&mut b, &keep);
+    }
     truncate(&mut b, max_joints);
     (kind, b)
 }
+
+/// Fewest joints a thinned rig may keep.
+const MIN_JOINTS: usize = 4;
 
 /// Removes the joints not kept: children and parts move to the nearest kept ancestor.
 fn drop_joints(b: &mut Blueprint, keep: &[bool]) {
