@@ -2,7 +2,7 @@
 //! the creature about 2 across. Every builder draws proportions, part thicknesses and the rest
 //! pose at random, so no two samples share a layout.
 
-use std::f32::consts::{FRAC_PI_2, PI, TAU};
+use std::f32::consts::{PI, TAU};
 
 use armo_core::Vec3;
 use glam::Quat;
@@ -186,8 +186,7 @@ fn humanoid(b: &mut Blueprint, rng: &mut StdRng, fingers: bool) -> &'static str 
     );
     let head_end = neck_top + Vec3::Y * head * 2.0;
     let head_joint = b.joint("head", neck_top + Vec3::Y * 0.02, Some(neck[1]));
-    let top = b.joint("head_end", head_end, Some(head_joint));
-    let _ = top;
+    b.joint("head_end", head_end, Some(head_joint));
     ellipsoid(
         b,
         head_joint,
@@ -645,7 +644,6 @@ fn bird(b: &mut Blueprint, rng: &mut StdRng) -> &'static str {
     );
     let mid = (b.positions[tail] + b.positions[tail_end]) * 0.5;
     ellipsoid(b, tail, mid, Vec3::new(size * 0.35, size * 0.1, size * 0.5), Quat::IDENTITY);
-    let _ = tail_end;
     "bird"
 }
 
@@ -701,8 +699,7 @@ fn insect(b: &mut Blueprint, rng: &mut StdRng) -> &'static str {
                 let base = b.positions[thorax] + Vec3::new(side * size * 0.4, size * 0.5, 0.0);
                 let wing = b.joint(format!("wing{side}"), base, Some(thorax));
                 let tip = base + Vec3::new(side * size * 2.2, size * rng.random_range(0.2..1.2), -size * 0.8);
-                let end = b.joint(format!("wing_end{side}"), tip, Some(wing));
-                let _ = end;
+                b.joint(format!("wing_end{side}"), tip, Some(wing));
                 let rot =
                     Quat::from_rotation_arc(Vec3::X, (tip - base).normalize() * Vec3::new(side, 1.0, 1.0));
                 ellipsoid(b, wing, (base + tip) * 0.5, Vec3::new(size * 1.2, size * 0.12, size * 0.45), rot);
@@ -788,8 +785,7 @@ fn flower(b: &mut Blueprint, rng: &mut StdRng) -> &'static str {
         let a = TAU * k as f32 / petals as f32;
         let out = Vec3::new(a.cos(), open.sin().max(0.1), a.sin()).normalize();
         let petal = b.joint(format!("petal{k}"), centre + out * 0.06, Some(head));
-        let tip = b.joint(format!("petal_end{k}"), centre + out * 0.3, Some(petal));
-        let _ = tip;
+        b.joint(format!("petal_end{k}"), centre + out * 0.3, Some(petal));
         let rot = Quat::from_rotation_arc(Vec3::X, out);
         ellipsoid(b, petal, centre + out * 0.18, Vec3::new(0.13, 0.03, 0.06), rot);
     }
@@ -799,7 +795,6 @@ fn flower(b: &mut Blueprint, rng: &mut StdRng) -> &'static str {
         let tip =
             b.joint(format!("leaf_end{i}"), b.positions[s] + Vec3::new(side * 0.3, 0.1, 0.0), Some(leaf));
         let mid = (b.positions[leaf] + b.positions[tip]) * 0.5;
-        let _ = tip;
         ellipsoid(b, leaf, mid, Vec3::new(0.17, 0.03, 0.06), Quat::from_rotation_z(side * 0.3));
     }
     "flower"
@@ -971,6 +966,5 @@ fn tentacle_monster(b: &mut Blueprint, rng: &mut StdRng) -> &'static str {
         );
         limb(b, &format!("tentacle{a}_"), root, &pts, size * 0.25, size * 0.05);
     }
-    let _ = FRAC_PI_2;
     "tentacle monster"
 }
