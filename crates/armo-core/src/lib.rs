@@ -14,7 +14,7 @@ pub mod summary;
 mod union_find;
 
 pub use glam::Vec3;
-pub use mesh::{Mesh, MeshError};
+pub use mesh::{Mesh, MeshError, bounds_of};
 pub use model::{Model, ModelError, Rig};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLERANCE, top_k_of};

@@ -95,7 +95,8 @@ impl Mesh {
     }
 }
 
-pub(crate) fn bounds_of(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
+/// Axis-aligned bounding box `(min, max)` of `points`; `None` when empty.
+pub fn bounds_of(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
     let first = *points.first()?;
     Some(points.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))))
 }

@@ -197,7 +197,6 @@ struct MeshBuilder {
     normals: Vec<Vec3>,
     missing_normals: bool,
     influences: Vec<Vec<Influence>>,
-    primitives: usize,
     unnormalized: usize,
 }
 
@@ -307,7 +306,6 @@ impl MeshBuilder {
         if normals.as_ref().is_none_or(|n| n.len() != count) {
             self.missing_normals = true;
         }
-        self.primitives += 1;
 
         let corners = |i: usize| indices[i] + offset;
         match primitive.mode() {

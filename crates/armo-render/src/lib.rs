@@ -133,7 +133,7 @@ fn draw_view(pixmap: &mut Pixmap, model: &Model, view: View, origin: (f32, f32),
     if let Some(s) = skeleton {
         points.extend_from_slice(&s.positions);
     }
-    let Some((lo, hi)) = bounds(&points) else { return };
+    let Some((lo, hi)) = armo_core::bounds_of(&points) else { return };
     let centre = (lo + hi) * 0.5;
     let extent = (hi - lo).max_element().max(1e-9);
     let size = options.size as f32;
@@ -227,11 +227,6 @@ fn draw_skeleton(pixmap: &mut Pixmap, s: &Skeleton, project: &dyn Fn(Vec3) -> (f
             pixmap.fill_path(&circle, &col, FillRule::Winding, Transform::identity(), None);
         }
     }
-}
-
-fn bounds(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
-    let first = *points.first()?;
-    Some(points.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p))))
 }
 
 #[cfg(test)]
