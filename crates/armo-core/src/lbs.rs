@@ -23,6 +23,16 @@ pub fn pose_transforms(skeleton: &Skeleton, rotations: &[Quat]) -> Vec<Affine3A>
     world
 }
 
+/// Joint positions after posing by `transforms` (from [`pose_transforms`]); the skeleton's
+/// tree is kept, so the posed skeleton is a new rest pose with the same connectivity.
+pub fn posed_skeleton(skeleton: &Skeleton, transforms: &[Affine3A]) -> Skeleton {
+    Skeleton {
+        names: skeleton.names.clone(),
+        positions: skeleton.positions.iter().zip(transforms).map(|(&p, g)| g.transform_point3(p)).collect(),
+        parents: skeleton.parents.clone(),
+    }
+}
+
 /// `v' = Σ_j w_j · G_j · v`; vertices without weights stay where they are.
 pub fn deform(positions: &[Vec3], skin: &Skin, transforms: &[Affine3A]) -> Vec<Vec3> {
     positions

@@ -19,9 +19,14 @@ impl Normalization {
     /// The transform that centres `mesh`'s bounding box and makes its longest side `side`.
     /// A degenerate (point-like) mesh gets scale 1.
     pub fn fit(mesh: &Mesh, side: f32) -> Self {
-        let Some((lo, hi)) = mesh.bounds() else {
-            return Self::IDENTITY;
-        };
+        match mesh.bounds() {
+            Some((lo, hi)) => Self::fit_bounds(lo, hi, side),
+            None => Self::IDENTITY,
+        }
+    }
+
+    /// The transform that centres the box `lo..hi` and makes its longest side `side`.
+    pub fn fit_bounds(lo: Vec3, hi: Vec3, side: f32) -> Self {
         let extent = (hi - lo).max_element();
         let scale = if extent > f32::MIN_POSITIVE { side / extent } else { 1.0 };
         Self { center: (lo + hi) * 0.5, scale }

@@ -9,7 +9,8 @@ mod skin;
 mod table;
 
 pub use skeleton::{
-    JointGraph, SkeletonMetrics, bone_samples, merge_close_joints, skeleton_metrics, tolerances,
+    JointGraph, SkeletonMetrics, bone_samples, joint_chamfer, merge_close_joints, skeleton_metrics,
+    tolerances,
 };
-pub use skin::{SkinMetrics, random_pose, skin_metrics};
+pub use skin::{SkinMetrics, random_pose, random_rotations, skin_metrics};
 pub use table::{Row, Summary, Table};

@@ -179,6 +179,13 @@ fn graph_in(space: &Normalization, skeleton: &Skeleton) -> JointGraph {
     merge_close_joints(&space.apply_all(&skeleton.positions), &bones)
 }
 
+/// CD-J2J alone (SPEC §2 steps 1 and 3) with both skeletons mapped by `space` into evaluation
+/// space: how a reconstruction is judged where no mesh is at hand (the skeleton auto-encoder).
+/// Not ×100. Both skeletons must be non-empty.
+pub fn joint_chamfer(pred: &Skeleton, gt: &Skeleton, space: &Normalization) -> f64 {
+    chamfer(&graph_in(space, pred).joints, &graph_in(space, gt).joints)
+}
+
 /// All skeleton metrics of `pred` against `gt` in the evaluation space of `gt_mesh` (SPEC §1).
 /// Both skeletons must be non-empty.
 pub fn skeleton_metrics(pred: &Skeleton, gt: &Skeleton, gt_mesh: &Mesh) -> SkeletonMetrics {

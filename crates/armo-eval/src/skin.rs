@@ -26,8 +26,12 @@ pub struct SkinMetrics {
 /// Joint rotations of pose `seed`: for each joint in index order, an axis-angle vector with
 /// components uniform in ±45° (rand's `StdRng` seeded with `seed`).
 pub fn random_pose(joints: usize, seed: u64) -> Vec<Quat> {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let limit = std::f32::consts::FRAC_PI_4;
+    random_rotations(&mut StdRng::seed_from_u64(seed), joints, std::f32::consts::FRAC_PI_4)
+}
+
+/// One rotation per joint: an axis-angle vector with components uniform in ±`limit` radians.
+/// Also the online pose augmentation's draw (paper §5.1).
+pub fn random_rotations(rng: &mut impl rand::Rng, joints: usize, limit: f32) -> Vec<Quat> {
     (0..joints)
         .map(|_| {
             let v = Vec3::new(

@@ -53,4 +53,26 @@ impl Manifest {
     pub fn path_of(&self, entry: &ManifestEntry) -> PathBuf {
         self.dir.join(&entry.file)
     }
+
+    /// Gives entries without a split one (the paper's 20:1 per category): within each
+    /// category, entries are ordered by a hash of their id and every 21st, starting with the
+    /// first, is `test`; the rest are `train`. Depends only on the ids, so adding a model to
+    /// one category never moves models of another.
+    pub fn assign_missing_splits(&mut self) {
+        let hash = |id: &str| {
+            id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+        };
+        let mut categories: Vec<String> = self.entries.iter().map(|e| e.category.clone()).collect();
+        categories.sort();
+        categories.dedup();
+        for category in categories {
+            let mut members: Vec<usize> = (0..self.entries.len())
+                .filter(|&i| self.entries[i].category == category && self.entries[i].split.is_none())
+                .collect();
+            members.sort_by_key(|&i| (hash(&self.entries[i].id), i));
+            for (rank, i) in members.into_iter().enumerate() {
+                self.entries[i].split = Some(if rank % 21 == 0 { "test" } else { "train" }.to_string());
+            }
+        }
+    }
 }

@@ -2,6 +2,9 @@
 //! a model — the mesh shaded and semi-transparent, bones and joints on top (root marked in red),
 //! optionally one joint's weights as a heat map — in one or more views side by side, and contact
 //! sheets of many models. Used by `armo render`, dataset review sheets and the docs figures.
+//! [`plot`] draws training curves.
+
+pub mod plot;
 
 use armo_core::{Mesh, Model, Skeleton, Vec3};
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};

@@ -93,8 +93,7 @@ pub struct Sample {
 
 /// The sample of `category` for `seed`: the same inputs always give the same sample.
 pub fn generate(category: Category, seed: u64, config: &SynthConfig) -> Sample {
-    // Mix the category in, so seed 0 of two categories are unrelated draws.
-    let mut rng = StdRng::seed_from_u64(seed ^ (category as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let mut rng = sample_rng(category, seed);
     let (kind, blueprint) = categories::build(category, &mut rng, config.max_joints);
     let (mesh, skin) = mesher::mesh(&blueprint, &mut rng, config);
     let skeleton = blueprint.skeleton();
@@ -104,6 +103,30 @@ pub fn generate(category: Category, seed: u64, config: &SynthConfig) -> Sample {
         kind,
         model: Model { mesh, rig: Some(Rig { skeleton, skin }) },
     }
+}
+
+/// A generated skeleton without its mesh.
+#[derive(Clone, Debug)]
+pub struct SkeletonSample {
+    pub category: Category,
+    pub kind: &'static str,
+    pub skeleton: armo_core::Skeleton,
+    /// Bounds of the shape's primitives: the mesh's bounding box up to surface-net cell size.
+    pub bounds: (glam::Vec3, glam::Vec3),
+}
+
+/// The skeleton [`generate`] makes for the same inputs (the builder draws first, the mesher
+/// after), without meshing: thousands a second, for training the skeleton auto-encoder.
+pub fn generate_skeleton(category: Category, seed: u64, config: &SynthConfig) -> SkeletonSample {
+    let mut rng = sample_rng(category, seed);
+    let (kind, blueprint) = categories::build(category, &mut rng, config.max_joints);
+    let bounds = mesher::union_bounds(&blueprint.parts.iter().collect::<Vec<_>>());
+    SkeletonSample { category, kind, skeleton: blueprint.skeleton(), bounds }
+}
+
+fn sample_rng(category: Category, seed: u64) -> StdRng {
+    // Mix the category in, so seed 0 of two categories are unrelated draws.
+    StdRng::seed_from_u64(seed ^ (category as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 
 /// An endless stream of samples, cycling through `categories` (class-balanced), seeds counting

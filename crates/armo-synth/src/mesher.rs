@@ -51,7 +51,7 @@ pub(crate) fn mesh(blueprint: &Blueprint, rng: &mut StdRng, config: &SynthConfig
     (mesh, skin)
 }
 
-fn union_bounds(parts: &[&Part]) -> (Vec3, Vec3) {
+pub(crate) fn union_bounds(parts: &[&Part]) -> (Vec3, Vec3) {
     parts
         .iter()
         .map(|p| p.shape.bounds())

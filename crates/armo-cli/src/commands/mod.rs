@@ -6,6 +6,7 @@ pub mod render;
 pub mod rig;
 pub mod skin;
 pub mod synth;
+pub mod train;
 pub mod view;
 
 use indicatif::{ProgressBar, ProgressStyle};

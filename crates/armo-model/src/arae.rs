@@ -1,0 +1,184 @@
+//! The autoregressive auto-encoder (paper §4.2, Fig. 3a).
+//!
+//! Encoder F_j: each joint's (parent xyz, joint xyz) pair gets a sin/cos frequency embedding;
+//! M learnable queries cross-attend to the (padded, masked) joints, then self-attend; a linear
+//! map gives the latent L (M × C). Decoder F_a: a causal GPT whose sequence is the latent (mapped
+//! back to the model width), then BOS, then the skeleton tokens; it is trained by next-token
+//! cross-entropy with EOS as the last target.
+
+use burn::module::{Module, Param};
+use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::tensor::activation::log_softmax;
+use burn::tensor::{Bool, Device, Int, Tensor};
+
+use crate::batch::Batch;
+use crate::config::ArAeConfig;
+use crate::nn::{Block, CrossBlock};
+
+#[derive(Module, Debug)]
+pub struct ArAe {
+    joint_embedding: Linear,
+    queries: Param<Tensor<2>>,
+    cross: CrossBlock,
+    encoder: Vec<Block>,
+    norm_latent: LayerNorm,
+    to_latent: Linear,
+    from_latent: Linear,
+    latent_position: Param<Tensor<2>>,
+    token_embedding: Embedding,
+    position_embedding: Embedding,
+    decoder: Vec<Block>,
+    norm_out: LayerNorm,
+    head: Linear,
+    heads: usize,
+}
+
+/// The features of one joint pair: for each of the 6 coordinates, x and sin/cos(2^k·π·x).
+pub fn pair_features(pair: [f32; 6], bands: usize, out: &mut Vec<f32>) {
+    for x in pair {
+        out.push(x);
+        for k in 0..bands {
+            let a = (1u32 << k) as f32 * std::f32::consts::PI * x;
+            out.push(a.sin());
+            out.push(a.cos());
+        }
+    }
+}
+
+pub fn feature_width(bands: usize) -> usize {
+    6 * (1 + 2 * bands)
+}
+
+impl ArAe {
+    pub fn new(config: &ArAeConfig, device: &Device) -> Self {
+        let d = config.d_model;
+        let small = burn::module::Initializer::Normal { mean: 0.0, std: 0.02 };
+        let vocab = config.vocab().size() as usize;
+        Self {
+            joint_embedding: LinearConfig::new(feature_width(config.frequency_bands), d).init(device),
+            queries: small.init([config.latent_tokens, d], device),
+            cross: CrossBlock::new(d, config.heads, config.mlp_ratio, device),
+            encoder: (0..config.encoder_layers)
+                .map(|_| Block::new(d, config.heads, config.mlp_ratio, device))
+                .collect(),
+            norm_latent: LayerNormConfig::new(d).init(device),
+            to_latent: LinearConfig::new(d, config.latent_channels).init(device),
+            from_latent: LinearConfig::new(config.latent_channels, d).init(device),
+            latent_position: small.init([config.latent_tokens, d], device),
+            token_embedding: EmbeddingConfig::new(vocab, d).with_initializer(small.clone()).init(device),
+            position_embedding: EmbeddingConfig::new(config.max_tokens(), d)
+                .with_initializer(small)
+                .init(device),
+            decoder: (0..config.decoder_layers)
+                .map(|_| Block::new(d, config.heads, config.mlp_ratio, device))
+                .collect(),
+            norm_out: LayerNormConfig::new(d).init(device),
+            head: LinearConfig::new(d, vocab).init(device),
+            heads: config.heads,
+        }
+    }
+
+    /// Latents `[B, M, C]` of joint features `[B, J, F]`; `padding` `[B, J]` is true for the
+    /// padded joints, which no query may see.
+    pub fn encode(&self, features: Tensor<3>, padding: Tensor<2, Bool>) -> Tensor<3> {
+        let [b, j, _] = features.dims();
+        let [m, d] = self.queries.dims();
+        let joints = self.joint_embedding.forward(features);
+        let queries = self.queries.val().reshape([1, m, d]).repeat_dim(0, b);
+        let mask = padding.reshape([b, 1, 1, j]).expand([b, self.heads, m, j]);
+        let mut h = self.cross.forward(queries, joints, Some(mask));
+        for block in &self.encoder {
+            h = block.forward(h, false);
+        }
+        self.to_latent.forward(self.norm_latent.forward(h))
+    }
+
+    /// The decoder's prefix: latents mapped to the model width, plus their position embedding.
+    fn prefix(&self, latent: Tensor<3>) -> Tensor<3> {
+        let [m, d] = self.latent_position.dims();
+        self.from_latent.forward(latent) + self.latent_position.val().reshape([1, m, d])
+    }
+
+    /// Embeddings of `tokens` `[B, T]` at positions `start..start+T`.
+    fn embed(&self, tokens: Tensor<2, Int>, start: usize) -> Tensor<3> {
+        let [b, t] = tokens.dims();
+        let device = tokens.device();
+        let positions = Tensor::<1, Int>::arange(start as i64..(start + t) as i64, &device)
+            .reshape([1, t])
+            .repeat_dim(0, b);
+        self.token_embedding.forward(tokens) + self.position_embedding.forward(positions)
+    }
+
+    /// Next-token logits `[B, T, V]` for decoder inputs `[B, T]` (BOS, tokens…) after `latent`.
+    pub fn logits(&self, latent: Tensor<3>, inputs: Tensor<2, Int>) -> Tensor<3> {
+        let [_, m, _] = latent.dims();
+        let [b, t] = inputs.dims();
+        let mut h = Tensor::cat(vec![self.prefix(latent), self.embed(inputs, 0)], 1);
+        for block in &self.decoder {
+            h = block.forward(h, true);
+        }
+        let [_, _, d] = h.dims();
+        self.head.forward(self.norm_out.forward(h.slice([0..b, m..m + t, 0..d])))
+    }
+
+    /// Mean next-token cross-entropy over the non-padded targets of `batch`.
+    pub fn loss(&self, batch: &Batch) -> Tensor<1> {
+        let latent = self.encode(batch.features.clone(), batch.padding.clone());
+        let logits = self.logits(latent, batch.inputs.clone());
+        let [b, t, v] = logits.dims();
+        let log_p = log_softmax(logits.reshape([b * t, v]), 1);
+        let picked = log_p.gather(1, batch.targets.clone().reshape([b * t, 1]));
+        let weights = batch.target_weights.clone().reshape([b * t, 1]);
+        (picked * weights).sum().neg() / batch.target_count as f64
+    }
+
+    /// Starts incremental decoding: runs the prefix and BOS through the decoder, filling one
+    /// key/value cache per layer, and returns the logits `[B, V]` of the first token.
+    pub fn start_decoding(&self, latent: Tensor<3>, bos: u32, cache: &mut DecoderCache) -> Tensor<2> {
+        let [b, _, _] = latent.dims();
+        let device = latent.device();
+        let bos = Tensor::<2, Int>::full([b, 1], bos as i64, &device);
+        let x = Tensor::cat(vec![self.prefix(latent), self.embed(bos, 0)], 1);
+        cache.layers = (0..self.decoder.len()).map(|_| None).collect();
+        cache.next_position = 1;
+        self.step(x, cache)
+    }
+
+    /// Feeds one token per sequence `[B]` and returns the next logits `[B, V]`.
+    pub fn decode_next(&self, tokens: Tensor<1, Int>, cache: &mut DecoderCache) -> Tensor<2> {
+        let [b] = tokens.dims();
+        let x = self.embed(tokens.reshape([b, 1]), cache.next_position);
+        cache.next_position += 1;
+        self.step(x, cache)
+    }
+
+    fn step(&self, mut h: Tensor<3>, cache: &mut DecoderCache) -> Tensor<2> {
+        for (block, layer) in self.decoder.iter().zip(&mut cache.layers) {
+            h = block.forward_cached(h, layer);
+        }
+        let [b, t, d] = h.dims();
+        let last = h.slice([0..b, t - 1..t, 0..d]);
+        let logits = self.head.forward(self.norm_out.forward(last));
+        let v = logits.dims()[2];
+        logits.reshape([b, v])
+    }
+
+    /// Decoder positions available for tokens (BOS included).
+    pub fn max_positions(&self) -> usize {
+        self.position_embedding.weight.dims()[0]
+    }
+}
+
+/// Keys and values of every decoder layer for the positions decoded so far.
+#[derive(Default)]
+pub struct DecoderCache {
+    layers: Vec<Option<(Tensor<4>, Tensor<4>)>>,
+    /// The position index of the next token fed (BOS is 0).
+    next_position: usize,
+}
+
+impl DecoderCache {
+    pub fn positions_used(&self) -> usize {
+        self.next_position
+    }
+}

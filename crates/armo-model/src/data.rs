@@ -1,0 +1,144 @@
+//! Training data for the skeleton auto-encoder: generated skeletons and real rigged models,
+//! class-balanced, with the online pose augmentation of paper §5.1. A batch depends only on
+//! (seed, step), so a resumed run sees exactly the batches it would have seen.
+
+use armo_core::lbs::{deform, pose_transforms, posed_skeleton};
+use armo_core::{Model, Normalization, Skeleton, bounds_of};
+use armo_eval::random_rotations;
+use armo_synth::{Category, SynthConfig, generate_skeleton};
+use armo_tokens::{Ordering, Quantizer};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+use crate::batch::Example;
+use crate::config::DataConfig;
+
+/// A real rigged model in its own space, with its category (the manifest's name).
+#[derive(Clone, Debug)]
+pub struct RealModel {
+    pub id: String,
+    pub category: String,
+    pub model: Model,
+}
+
+/// Generated validation skeletons use seeds from here up, far from any training seed.
+pub const HELD_OUT_SEED: u64 = 1 << 40;
+
+/// Everything a batch is drawn from.
+pub struct TrainingData {
+    config: DataConfig,
+    synth: SynthConfig,
+    ordering: Ordering,
+    quantizer: Quantizer,
+    /// Real training models grouped by category (each group non-empty).
+    real: Vec<Vec<RealModel>>,
+}
+
+impl TrainingData {
+    pub fn new(config: DataConfig, quantizer: Quantizer, ordering: Ordering, real: Vec<RealModel>) -> Self {
+        let mut groups: Vec<Vec<RealModel>> = Vec::new();
+        let mut names: Vec<String> = Vec::new();
+        for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
+            match names.iter().position(|n| *n == model.category) {
+                Some(i) => groups[i].push(model),
+                None => {
+                    names.push(model.category.clone());
+                    groups.push(vec![model]);
+                }
+            }
+        }
+        let synth = SynthConfig { max_joints: config.max_joints, ..SynthConfig::default() };
+        Self { config, synth, ordering, quantizer, real: groups }
+    }
+
+    pub fn real_models(&self) -> usize {
+        self.real.iter().map(Vec::len).sum()
+    }
+
+    /// The examples of training step `step`: each is real with probability `real_fraction` (a
+    /// category drawn uniformly, then a model of it), else generated (a category drawn
+    /// uniformly); then posed with probability `pose_probability`.
+    pub fn batch(&self, seed: u64, step: u64, size: usize) -> Vec<Example> {
+        let mut rng = StdRng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ step);
+        let mut out = Vec::with_capacity(size);
+        while out.len() < size {
+            let pose = rng.random_bool(self.config.pose_probability);
+            let skeleton = if !self.real.is_empty() && rng.random_bool(self.config.real_fraction) {
+                let group = &self.real[rng.random_range(0..self.real.len())];
+                let model = &group[rng.random_range(0..group.len())];
+                real_skeleton(&model.model, pose.then_some(self.pose_limit()), &mut rng)
+            } else {
+                let category = Category::ALL[rng.random_range(0..Category::ALL.len())];
+                let synth_seed = rng.random_range(0..HELD_OUT_SEED);
+                synth_skeleton(category, synth_seed, &self.synth, pose.then_some(self.pose_limit()), &mut rng)
+            };
+            if let Some(s) = skeleton.filter(|s| !s.is_empty() && s.len() <= self.config.max_joints) {
+                out.push(Example::new(&s, self.ordering, self.quantizer));
+            }
+        }
+        out
+    }
+
+    fn pose_limit(&self) -> f32 {
+        self.config.pose_max_degrees.to_radians()
+    }
+
+    /// Held-out generated skeletons, unposed, in model space: `count` of them, categories in turn.
+    pub fn generated_validation(&self, count: usize) -> Vec<Skeleton> {
+        let mut rng = StdRng::seed_from_u64(0);
+        (0..count)
+            .filter_map(|i| {
+                let category = Category::ALL[i % Category::ALL.len()];
+                synth_skeleton(category, HELD_OUT_SEED + i as u64, &self.synth, None, &mut rng)
+            })
+            .collect()
+    }
+}
+
+/// The skeleton of a real model in model space, posed by random joint rotations (each axis-angle
+/// component uniform in ±limit) when `pose` is given; the mesh is deformed by its own weights
+/// and model space is fitted to the posed mesh.
+pub fn real_skeleton(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Option<Skeleton> {
+    let rig = model.rig.as_ref()?;
+    let (skeleton, positions) = match pose {
+        Some(limit) => {
+            let transforms =
+                pose_transforms(&rig.skeleton, &random_rotations(rng, rig.skeleton.len(), limit));
+            (
+                posed_skeleton(&rig.skeleton, &transforms),
+                deform(&model.mesh.positions, &rig.skin, &transforms),
+            )
+        }
+        None => (rig.skeleton.clone(), model.mesh.positions.clone()),
+    };
+    let (lo, hi) = bounds_of(&positions)?;
+    Some(in_space(&skeleton, Normalization::fit_bounds(lo, hi, 2.0)))
+}
+
+/// A generated skeleton in model space (fitted to its shape's bounds), posed as
+/// [`real_skeleton`] when `pose` is given. Without a mesh, the posed bounds keep the rest pose's
+/// margins around the joints.
+pub fn synth_skeleton(
+    category: Category,
+    seed: u64,
+    config: &SynthConfig,
+    pose: Option<f32>,
+    rng: &mut StdRng,
+) -> Option<Skeleton> {
+    let sample = generate_skeleton(category, seed, config);
+    let rest = sample.skeleton;
+    let (joint_lo, joint_hi) = bounds_of(&rest.positions)?;
+    let (lo_margin, hi_margin) = (joint_lo - sample.bounds.0, sample.bounds.1 - joint_hi);
+    let skeleton = match pose {
+        Some(limit) => {
+            posed_skeleton(&rest, &pose_transforms(&rest, &random_rotations(rng, rest.len(), limit)))
+        }
+        None => rest,
+    };
+    let (lo, hi) = bounds_of(&skeleton.positions)?;
+    Some(in_space(&skeleton, Normalization::fit_bounds(lo - lo_margin, hi + hi_margin, 2.0)))
+}
+
+fn in_space(skeleton: &Skeleton, space: Normalization) -> Skeleton {
+    Skeleton { positions: space.apply_all(&skeleton.positions), ..skeleton.clone() }
+}

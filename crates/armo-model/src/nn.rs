@@ -1,0 +1,158 @@
+//! Transformer pieces shared by armo's networks: pre-LayerNorm blocks whose attention is burn's
+//! fused `attention` op (flash attention on Flex at inference; differentiable under autodiff),
+//! and a key/value cache for incremental decoding.
+
+use burn::module::Module;
+use burn::nn::{Gelu, LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::tensor::module::attention;
+use burn::tensor::ops::AttentionModuleOptions;
+use burn::tensor::{Bool, Device, Tensor};
+
+/// Multi-head attention: queries from `x`, keys and values from `context` (itself for
+/// self-attention).
+#[derive(Module, Debug)]
+pub struct Attention {
+    query: Linear,
+    key: Linear,
+    value: Linear,
+    output: Linear,
+    heads: usize,
+}
+
+impl Attention {
+    pub fn new(d_model: usize, heads: usize, device: &Device) -> Self {
+        let linear = || LinearConfig::new(d_model, d_model).init(device);
+        Self { query: linear(), key: linear(), value: linear(), output: linear(), heads }
+    }
+
+    /// `[B, T, D]` → `[B, H, T, D/H]`.
+    fn split_heads(&self, x: Tensor<3>) -> Tensor<4> {
+        let [b, t, d] = x.dims();
+        x.reshape([b, t, self.heads, d / self.heads]).swap_dims(1, 2)
+    }
+
+    fn merge_heads(&self, x: Tensor<4>) -> Tensor<3> {
+        let [b, h, t, dh] = x.dims();
+        x.swap_dims(1, 2).reshape([b, t, h * dh])
+    }
+
+    /// `mask`: `[B, H, Tq, Tk]`, true where a key must be ignored.
+    pub fn forward(
+        &self,
+        x: Tensor<3>,
+        context: Tensor<3>,
+        mask: Option<Tensor<4, Bool>>,
+        causal: bool,
+    ) -> Tensor<3> {
+        let q = self.split_heads(self.query.forward(x));
+        let k = self.split_heads(self.key.forward(context.clone()));
+        let v = self.split_heads(self.value.forward(context));
+        let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: causal };
+        self.output.forward(self.merge_heads(attention(q, k, v, mask, None, options)))
+    }
+
+    /// Self-attention of new positions `x` `[B, T, D]` to everything cached so far plus
+    /// themselves; appends their keys and values to `cache`. With one new position, no mask is
+    /// needed; several new positions attend causally among themselves.
+    pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<(Tensor<4>, Tensor<4>)>) -> Tensor<3> {
+        let q = self.split_heads(self.query.forward(x.clone()));
+        let k_new = self.split_heads(self.key.forward(x.clone()));
+        let v_new = self.split_heads(self.value.forward(x));
+        let (k, v) = match cache.take() {
+            Some((k, v)) => (Tensor::cat(vec![k, k_new], 2), Tensor::cat(vec![v, v_new], 2)),
+            None => (k_new, v_new),
+        };
+        let [_, _, new, _] = q.dims();
+        let [_, _, total, _] = k.dims();
+        // Causal alignment for several new positions: position i (of `new`) may see keys
+        // `..= total-new+i`. Only the first call (the prefix) has new > 1, and then total == new.
+        let causal = new > 1;
+        assert!(new == 1 || total == new, "a cached call adds one position or starts the cache");
+        let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: causal };
+        let out = attention(q, k.clone(), v.clone(), None, None, options);
+        *cache = Some((k, v));
+        self.output.forward(self.merge_heads(out))
+    }
+}
+
+#[derive(Module, Debug)]
+pub struct Mlp {
+    up: Linear,
+    down: Linear,
+    activation: Gelu,
+}
+
+impl Mlp {
+    pub fn new(d_model: usize, hidden: usize, device: &Device) -> Self {
+        Self {
+            up: LinearConfig::new(d_model, hidden).init(device),
+            down: LinearConfig::new(hidden, d_model).init(device),
+            activation: Gelu::new(),
+        }
+    }
+
+    pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        self.down.forward(self.activation.forward(self.up.forward(x)))
+    }
+}
+
+/// Pre-LayerNorm transformer block: `x + attn(ln(x))`, then `x + mlp(ln(x))`.
+#[derive(Module, Debug)]
+pub struct Block {
+    norm_attention: LayerNorm,
+    attention: Attention,
+    norm_mlp: LayerNorm,
+    mlp: Mlp,
+}
+
+impl Block {
+    pub fn new(d_model: usize, heads: usize, mlp_ratio: usize, device: &Device) -> Self {
+        Self {
+            norm_attention: LayerNormConfig::new(d_model).init(device),
+            attention: Attention::new(d_model, heads, device),
+            norm_mlp: LayerNormConfig::new(d_model).init(device),
+            mlp: Mlp::new(d_model, mlp_ratio * d_model, device),
+        }
+    }
+
+    pub fn forward(&self, x: Tensor<3>, causal: bool) -> Tensor<3> {
+        let h = self.norm_attention.forward(x.clone());
+        let x = x + self.attention.forward(h.clone(), h, None, causal);
+        x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
+    }
+
+    pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<(Tensor<4>, Tensor<4>)>) -> Tensor<3> {
+        let h = self.norm_attention.forward(x.clone());
+        let x = x + self.attention.forward_cached(h, cache);
+        x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
+    }
+}
+
+/// Cross-attention block: `x + attn(ln(x), ln(context))`, then the MLP.
+#[derive(Module, Debug)]
+pub struct CrossBlock {
+    norm_query: LayerNorm,
+    norm_context: LayerNorm,
+    attention: Attention,
+    norm_mlp: LayerNorm,
+    mlp: Mlp,
+}
+
+impl CrossBlock {
+    pub fn new(d_model: usize, heads: usize, mlp_ratio: usize, device: &Device) -> Self {
+        Self {
+            norm_query: LayerNormConfig::new(d_model).init(device),
+            norm_context: LayerNormConfig::new(d_model).init(device),
+            attention: Attention::new(d_model, heads, device),
+            norm_mlp: LayerNormConfig::new(d_model).init(device),
+            mlp: Mlp::new(d_model, mlp_ratio * d_model, device),
+        }
+    }
+
+    pub fn forward(&self, x: Tensor<3>, context: Tensor<3>, mask: Option<Tensor<4, Bool>>) -> Tensor<3> {
+        let q = self.norm_query.forward(x.clone());
+        let c = self.norm_context.forward(context);
+        let x = x + self.attention.forward(q, c, mask, false);
+        x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
+    }
+}

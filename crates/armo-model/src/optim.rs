@@ -1,0 +1,185 @@
+//! AdamW (decoupled weight decay) with global-norm gradient clipping. The moments are keyed by
+//! parameter path, not by burn's random `ParamId`s, so they save to safetensors and load into a
+//! freshly built model: resuming continues bit-identically.
+
+use std::collections::{BTreeMap, HashMap};
+
+use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
+use burn::optim::GradientsParams;
+use burn::tensor::{Device, Tensor, TensorData};
+use safetensors::tensor::{Dtype, TensorView};
+
+use crate::ModelError;
+
+#[derive(Clone, Copy, Debug)]
+pub struct AdamWSettings {
+    pub beta1: f64,
+    pub beta2: f64,
+    pub epsilon: f64,
+    /// Applied to matrices (rank ≥ 2) only: not to biases or LayerNorm gains.
+    pub weight_decay: f64,
+}
+
+struct Moments {
+    first: Tensor<1>,
+    second: Tensor<1>,
+}
+
+pub struct AdamW {
+    settings: AdamWSettings,
+    /// Updates taken so far (bias correction uses it).
+    steps: u64,
+    moments: BTreeMap<String, Moments>,
+}
+
+impl AdamW {
+    pub fn new(settings: AdamWSettings) -> Self {
+        Self { settings, steps: 0, moments: BTreeMap::new() }
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// One update of `model` by `grads` with learning rate `lr`, gradients first scaled so
+    /// their global L2 norm is at most `clip_norm`. Returns the model and the norm before
+    /// clipping.
+    pub fn step<M: Module>(&mut self, model: M, grads: GradientsParams, lr: f64, clip_norm: f64) -> (M, f64) {
+        let mut norm = GradientNorm { grads: &grads, total: None };
+        model.visit(&mut norm);
+        let norm = norm.total.map_or(0.0, |t| t.into_scalar::<f32>() as f64).sqrt();
+        let scale = if norm > clip_norm && norm > 0.0 { clip_norm / norm } else { 1.0 };
+        self.steps += 1;
+        let mut update = Update { optimizer: self, grads, lr, scale, path: Vec::new() };
+        let model = model.map(&mut update);
+        (model, norm)
+    }
+
+    /// The moments as safetensors bytes (`first.<path>`, `second.<path>`; the step count in
+    /// the metadata).
+    pub fn to_safetensors(&self) -> Result<Vec<u8>, ModelError> {
+        let mut buffers: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
+        for (path, m) in &self.moments {
+            for (kind, t) in [("first", &m.first), ("second", &m.second)] {
+                let values: Vec<f32> =
+                    t.to_data().try_to_vec::<f32>().map_err(|e| ModelError::Tensor(format!("{e:?}")))?;
+                buffers.push((format!("{kind}.{path}"), vec![values.len()], bytemuck_f32(&values)));
+            }
+        }
+        let views = buffers
+            .iter()
+            .map(|(name, shape, bytes)| {
+                TensorView::new(Dtype::F32, shape.clone(), bytes)
+                    .map(|v| (name.clone(), v))
+                    .map_err(|e| ModelError::Tensor(e.to_string()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let metadata = HashMap::from([("steps".to_string(), self.steps.to_string())]);
+        safetensors::serialize(views, Some(metadata)).map_err(|e| ModelError::Tensor(e.to_string()))
+    }
+
+    /// Restores what [`to_safetensors`](Self::to_safetensors) wrote.
+    pub fn from_safetensors(
+        settings: AdamWSettings,
+        bytes: &[u8],
+        device: &Device,
+    ) -> Result<Self, ModelError> {
+        let bad = |e: String| ModelError::Checkpoint(format!("optimizer state: {e}"));
+        let (_, metadata) = safetensors::SafeTensors::read_metadata(bytes).map_err(|e| bad(e.to_string()))?;
+        let steps = metadata
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get("steps"))
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| bad("no step count".into()))?;
+        let tensors = safetensors::SafeTensors::deserialize(bytes).map_err(|e| bad(e.to_string()))?;
+        let load = |name: &str| -> Result<Tensor<1>, ModelError> {
+            let view = tensors.tensor(name).map_err(|e| bad(e.to_string()))?;
+            let values: Vec<f32> =
+                view.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+            let n = values.len();
+            Ok(Tensor::from_data(TensorData::new(values, [n]), device))
+        };
+        let mut moments = BTreeMap::new();
+        for name in tensors.names() {
+            if let Some(path) = name.strip_prefix("first.") {
+                let first = load(name)?;
+                let second = load(&format!("second.{path}"))?;
+                moments.insert(path.to_string(), Moments { first, second });
+            }
+        }
+        Ok(Self { settings, steps, moments })
+    }
+}
+
+fn bytemuck_f32(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+struct GradientNorm<'a> {
+    grads: &'a GradientsParams,
+    total: Option<Tensor<1>>,
+}
+
+impl ModuleVisitor for GradientNorm<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        if let Some(g) = self.grads.get::<D>(param.id) {
+            let squares = (g.clone() * g).sum();
+            self.total = Some(match self.total.take() {
+                Some(t) => t + squares,
+                None => squares,
+            });
+        }
+    }
+}
+
+struct Update<'a> {
+    optimizer: &'a mut AdamW,
+    grads: GradientsParams,
+    lr: f64,
+    scale: f64,
+    path: Vec<String>,
+}
+
+impl ModuleMapper for Update<'_> {
+    fn enter_module(&mut self, name: &str, _container_type: &str) {
+        self.path.push(name.to_string());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container_type: &str) {
+        self.path.pop();
+    }
+
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let (id, tensor, mapper) = param.consume();
+        let Some(grad) = self.grads.remove::<D>(id) else {
+            return Param::from_mapped_value(id, tensor, mapper);
+        };
+        let updated = self.update(id, tensor.inner(), grad);
+        Param::from_mapped_value(id, Tensor::from_inner(updated).require_grad(), mapper)
+    }
+}
+
+impl Update<'_> {
+    fn update<const D: usize>(&mut self, _id: ParamId, value: Tensor<D>, grad: Tensor<D>) -> Tensor<D> {
+        let s = self.optimizer.settings;
+        let t = self.optimizer.steps as i32;
+        let shape = value.shape();
+        let n = shape.num_elements();
+        let g = grad.reshape([n]).mul_scalar(self.scale);
+        let path = self.path.join(".");
+        let (first, second) = match self.optimizer.moments.remove(&path) {
+            Some(m) => (m.first, m.second),
+            None => (g.zeros_like(), g.zeros_like()),
+        };
+        let first = first.mul_scalar(s.beta1) + g.clone().mul_scalar(1.0 - s.beta1);
+        let second = second.mul_scalar(s.beta2) + (g.clone() * g).mul_scalar(1.0 - s.beta2);
+        let first_hat = first.clone().div_scalar(1.0 - s.beta1.powi(t));
+        let second_hat = second.clone().div_scalar(1.0 - s.beta2.powi(t));
+        let step = first_hat / (second_hat.sqrt().add_scalar(s.epsilon));
+        self.optimizer.moments.insert(path, Moments { first, second });
+        let decay = if D >= 2 { 1.0 - self.lr * s.weight_decay } else { 1.0 };
+        let flat = value.reshape([n]);
+        (flat.mul_scalar(decay) - step.mul_scalar(self.lr)).reshape(shape)
+    }
+}

@@ -1,0 +1,442 @@
+//! The training loop every armo model uses: deterministic batches, AdamW with warm-up + cosine
+//! and global-norm clipping, checkpoints (safetensors weights and optimizer moments, JSON state)
+//! with exact resume, a CSV log, a PNG loss plot, and periodic validation that decodes held-out
+//! skeletons and scores them by CD-J2J (cross-entropy alone does not track skeleton quality).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use armo_core::{Normalization, Skeleton};
+use armo_tokens::{Ordering, Strictness, detokenize};
+use burn::module::Module;
+use burn::optim::GradientsParams;
+use burn::store::{ModuleSnapshot, SafetensorsStore};
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+
+use crate::ModelError;
+use crate::arae::ArAe;
+use crate::batch::{Batch, Example};
+use crate::config::{RunConfig, TrainConfig};
+use crate::data::TrainingData;
+use crate::decode::{DecodeOptions, Sampling, decode};
+use crate::optim::{AdamW, AdamWSettings};
+
+/// The token order every ArAE in armo is trained on.
+pub const ORDERING: Ordering = Ordering::DepthFirst;
+
+/// Learning rate at `step` (1-based): linear warm-up, then cosine decay to the minimum.
+pub fn learning_rate(config: &TrainConfig, step: u64) -> f64 {
+    if step <= config.warmup_steps {
+        return config.learning_rate * step as f64 / config.warmup_steps.max(1) as f64;
+    }
+    let span = config.steps.saturating_sub(config.warmup_steps).max(1) as f64;
+    let t = ((step - config.warmup_steps) as f64 / span).min(1.0);
+    config.min_learning_rate
+        + 0.5 * (config.learning_rate - config.min_learning_rate) * (1.0 + (std::f64::consts::PI * t).cos())
+}
+
+/// What a checkpoint records besides tensors.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct TrainState {
+    step: u64,
+    /// Training seconds before this checkpoint, summed over sessions.
+    seconds: f64,
+    tokens: u64,
+}
+
+/// A named set of validation skeletons in model space.
+pub struct ValidationSet {
+    pub name: String,
+    pub skeletons: Vec<Skeleton>,
+}
+
+/// Scores of one validation pass over one set.
+#[derive(Clone, Debug, Serialize)]
+pub struct ValidationScore {
+    pub set: String,
+    pub skeletons: usize,
+    /// Mean CD-J2J of the reconstructions, evaluation space ×100 (SPEC §2).
+    pub cd_j2j: f64,
+    pub cd_j2j_median: f64,
+    /// Share of skeletons whose tokens came back exactly.
+    pub exact: f64,
+    /// Mean |joints decoded − joints given|.
+    pub joint_count_error: f64,
+}
+
+/// Per-step progress for a progress bar.
+pub trait Progress {
+    fn start(&self, first_step: u64, last_step: u64);
+    fn step(&self, step: u64, loss: f64);
+    fn message(&self, text: &str);
+}
+
+/// A progress sink that ignores everything (tests, library use).
+pub struct Quiet;
+
+impl Progress for Quiet {
+    fn start(&self, _: u64, _: u64) {}
+    fn step(&self, _: u64, _: f64) {}
+    fn message(&self, _: &str) {}
+}
+
+/// What a finished (or paused) run reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainSummary {
+    pub step: u64,
+    pub seconds: f64,
+    pub tokens: u64,
+    pub last_loss: f64,
+    pub validation: Vec<ValidationScore>,
+}
+
+/// The files of a run folder.
+pub struct RunDir {
+    pub root: PathBuf,
+}
+
+impl RunDir {
+    pub fn new(root: &Path) -> Self {
+        Self { root: root.to_path_buf() }
+    }
+    pub fn config(&self) -> PathBuf {
+        self.root.join("config.json")
+    }
+    pub fn checkpoint(&self) -> PathBuf {
+        self.root.join("checkpoint")
+    }
+    pub fn weights(&self) -> PathBuf {
+        self.root.join("model.safetensors")
+    }
+    pub fn log(&self) -> PathBuf {
+        self.root.join("log.csv")
+    }
+    pub fn validation_log(&self) -> PathBuf {
+        self.root.join("validation.csv")
+    }
+    pub fn plot(&self) -> PathBuf {
+        self.root.join("loss.png")
+    }
+}
+
+/// Trains (or resumes) the ArAE of `run` in `out`. With `resume`, continues from the checkpoint
+/// there; without, `out` must not hold a run yet. `stop_after` ends this call at that step (a
+/// checkpoint is written), so long runs can be split across sessions.
+pub fn train(
+    run: &RunConfig,
+    data: &TrainingData,
+    validation: &[ValidationSet],
+    out: &Path,
+    resume: bool,
+    stop_after: Option<u64>,
+    progress: &dyn Progress,
+) -> Result<TrainSummary, ModelError> {
+    let dir = RunDir::new(out);
+    let device = Device::flex().autodiff();
+    let tc = &run.train;
+    let settings =
+        AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
+    let (mut model, mut optimizer, mut state) = if resume {
+        let saved = RunConfig::load(&dir.config())?;
+        if saved.model != run.model || saved.train != run.train || saved.data != run.data {
+            return Err(ModelError::Config(format!(
+                "{}: the run was started with another config; resume with the same one",
+                dir.config().display()
+            )));
+        }
+        let (model, optimizer, state) = load_checkpoint(&dir, run, settings, &device)?;
+        truncate_logs(&dir, state.step)?;
+        progress.message(&format!("resuming {} at step {}", out.display(), state.step));
+        (model, optimizer, state)
+    } else {
+        if dir.config().exists() {
+            return Err(ModelError::Config(format!(
+                "{} already holds a run: pass --resume to continue it, or choose another --out",
+                out.display()
+            )));
+        }
+        std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, e))?;
+        write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
+        write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
+        write_file(
+            &dir.validation_log(),
+            b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n",
+        )?;
+        device.seed(tc.seed);
+        (
+            ArAe::new(&run.model, &device),
+            AdamW::new(settings),
+            TrainState { step: 0, seconds: 0.0, tokens: 0 },
+        )
+    };
+    let last = stop_after.unwrap_or(tc.steps).min(tc.steps);
+    progress.start(state.step, last);
+    let mut last_loss = f64::NAN;
+    let mut validation_scores = Vec::new();
+    let mut window = (Instant::now(), 0u64);
+    let session_start = Instant::now();
+    let seconds_before = state.seconds;
+    while state.step < last {
+        let step = state.step + 1;
+        let examples = data.batch(tc.seed, step, tc.batch_size);
+        let batch = Batch::new(&examples, run.model.vocab(), run.model.frequency_bands, &device);
+        let loss = model.loss(&batch);
+        let loss_value = loss.clone().into_scalar::<f32>() as f64;
+        if !loss_value.is_finite() {
+            return Err(ModelError::Diverged { step, loss: loss_value });
+        }
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        let lr = learning_rate(tc, step);
+        let (updated, grad_norm) = optimizer.step(model, grads, lr, tc.clip_norm);
+        model = updated;
+        state.step = step;
+        state.tokens += batch.target_count as u64;
+        window.1 += batch.target_count as u64;
+        last_loss = loss_value;
+        progress.step(step, loss_value);
+        if step % tc.log_every == 0 || step == last {
+            let rate = window.1 as f64 / window.0.elapsed().as_secs_f64().max(1e-9);
+            let seconds = seconds_before + session_start.elapsed().as_secs_f64();
+            append(
+                &dir.log(),
+                &format!("{step},{lr:.6e},{loss_value:.5},{grad_norm:.4},{rate:.1},{seconds:.1}\n"),
+            )?;
+            window = (Instant::now(), 0);
+        }
+        if step % tc.validate_every == 0 || step == tc.steps {
+            validation_scores = validate(&model.valid(), &run.model, validation);
+            for s in &validation_scores {
+                append(
+                    &dir.validation_log(),
+                    &format!(
+                        "{step},{},{},{:.4},{:.4},{:.4},{:.3}\n",
+                        s.set, s.skeletons, s.cd_j2j, s.cd_j2j_median, s.exact, s.joint_count_error
+                    ),
+                )?;
+                progress.message(&format!(
+                    "step {step}: {} CD-J2J {:.3}% (median {:.3}%), exact {:.0}%",
+                    s.set,
+                    s.cd_j2j,
+                    s.cd_j2j_median,
+                    100.0 * s.exact
+                ));
+            }
+            write_plot(&dir)?;
+        }
+        if step % tc.checkpoint_every == 0 || step == last {
+            state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
+            save_checkpoint(&dir, &model, &optimizer, &state)?;
+        }
+    }
+    state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
+    if state.step == tc.steps {
+        save_weights(&model.valid(), &dir.weights())?;
+    }
+    write_plot(&dir)?;
+    Ok(TrainSummary {
+        step: state.step,
+        seconds: state.seconds,
+        tokens: state.tokens,
+        last_loss,
+        validation: validation_scores,
+    })
+}
+
+/// Greedy, grammar-constrained reconstruction of every validation skeleton.
+pub fn validate(
+    model: &ArAe,
+    config: &crate::config::ArAeConfig,
+    sets: &[ValidationSet],
+) -> Vec<ValidationScore> {
+    let device = Device::flex();
+    let eval_space = Normalization { center: armo_core::Vec3::ZERO, scale: 0.5 };
+    let options =
+        DecodeOptions { sampling: Sampling::GREEDY, max_joints: config.max_joints, constrained: true };
+    sets.iter()
+        .filter(|s| !s.skeletons.is_empty())
+        .map(|set| {
+            let mut cds = Vec::new();
+            let (mut exact, mut count_error) = (0usize, 0usize);
+            for chunk in set.skeletons.chunks(16) {
+                let examples: Vec<Example> =
+                    chunk.iter().map(|s| Example::new(s, ORDERING, config.quantizer())).collect();
+                let tokens = reconstruct(model, config, &examples, &options, &device);
+                for ((skeleton, example), tokens) in chunk.iter().zip(&examples).zip(&tokens) {
+                    exact += usize::from(*tokens == example.tokens);
+                    match detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair) {
+                        Ok(d) => {
+                            count_error += d.skeleton.len().abs_diff(skeleton.len());
+                            cds.push(100.0 * armo_eval::joint_chamfer(&d.skeleton, skeleton, &eval_space));
+                        }
+                        Err(_) => {
+                            count_error += skeleton.len();
+                            // Nothing decoded: score it as the root alone would.
+                            let root = Skeleton {
+                                names: vec!["root".into()],
+                                positions: vec![armo_core::Vec3::ZERO],
+                                parents: vec![None],
+                            };
+                            cds.push(100.0 * armo_eval::joint_chamfer(&root, skeleton, &eval_space));
+                        }
+                    }
+                }
+            }
+            let n = set.skeletons.len();
+            let mut sorted = cds.clone();
+            sorted.sort_by(f64::total_cmp);
+            ValidationScore {
+                set: set.name.clone(),
+                skeletons: n,
+                cd_j2j: cds.iter().sum::<f64>() / n as f64,
+                cd_j2j_median: sorted[n / 2],
+                exact: exact as f64 / n as f64,
+                joint_count_error: count_error as f64 / n as f64,
+            }
+        })
+        .collect()
+}
+
+/// Encodes `examples` and decodes their latents back to tokens.
+pub fn reconstruct(
+    model: &ArAe,
+    config: &crate::config::ArAeConfig,
+    examples: &[Example],
+    options: &DecodeOptions,
+    device: &Device,
+) -> Vec<Vec<u32>> {
+    let batch = Batch::new(examples, config.vocab(), config.frequency_bands, device);
+    let latent = model.encode(batch.features, batch.padding);
+    decode(model, latent, config.vocab(), options)
+}
+
+/// Saves inference weights (safetensors, burn's Linear layout `[in, out]`).
+pub fn save_weights(model: &ArAe, path: &Path) -> Result<(), ModelError> {
+    let tmp = path.with_extension("safetensors.tmp");
+    let mut store = SafetensorsStore::from_file(&tmp);
+    model.save_into(&mut store).map_err(|e| ModelError::Checkpoint(format!("{}: {e}", path.display())))?;
+    std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
+}
+
+/// Loads weights saved by [`save_weights`] into a model built from `config` on `device`.
+pub fn load_weights(
+    config: &crate::config::ArAeConfig,
+    path: &Path,
+    device: &Device,
+) -> Result<ArAe, ModelError> {
+    if !path.exists() {
+        return Err(ModelError::io(path, std::io::Error::new(std::io::ErrorKind::NotFound, "no such file")));
+    }
+    let mut model = ArAe::new(config, device);
+    let mut store = SafetensorsStore::from_file(path);
+    let result = model
+        .load_from(&mut store)
+        .map_err(|e| ModelError::Checkpoint(format!("{}: {e}", path.display())))?;
+    if !result.errors.is_empty() || !result.missing.is_empty() {
+        return Err(ModelError::Checkpoint(format!(
+            "{}: does not fit this model ({} missing, {} errors)",
+            path.display(),
+            result.missing.len(),
+            result.errors.len()
+        )));
+    }
+    Ok(model)
+}
+
+fn save_checkpoint(
+    dir: &RunDir,
+    model: &ArAe,
+    optimizer: &AdamW,
+    state: &TrainState,
+) -> Result<(), ModelError> {
+    // Written into a fresh folder, then swapped in: a crash leaves the previous checkpoint whole.
+    let fresh = dir.root.join("checkpoint.new");
+    let _ = std::fs::remove_dir_all(&fresh);
+    std::fs::create_dir_all(&fresh).map_err(|e| ModelError::io(&fresh, e))?;
+    save_weights(&model.valid(), &fresh.join("model.safetensors"))?;
+    write_file(&fresh.join("optimizer.safetensors"), &optimizer.to_safetensors()?)?;
+    write_file(
+        &fresh.join("state.json"),
+        serde_json::to_string_pretty(state).expect("state serialises").as_bytes(),
+    )?;
+    let old = dir.root.join("checkpoint.old");
+    let _ = std::fs::remove_dir_all(&old);
+    if dir.checkpoint().exists() {
+        std::fs::rename(dir.checkpoint(), &old).map_err(|e| ModelError::io(&old, e))?;
+    }
+    std::fs::rename(&fresh, dir.checkpoint()).map_err(|e| ModelError::io(&dir.checkpoint(), e))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
+}
+
+fn load_checkpoint(
+    dir: &RunDir,
+    run: &RunConfig,
+    settings: AdamWSettings,
+    device: &Device,
+) -> Result<(ArAe, AdamW, TrainState), ModelError> {
+    let ckpt = dir.checkpoint();
+    let state_path = ckpt.join("state.json");
+    let text = std::fs::read_to_string(&state_path).map_err(|e| ModelError::io(&state_path, e))?;
+    let state: TrainState = serde_json::from_str(&text)
+        .map_err(|e| ModelError::Checkpoint(format!("{}: {e}", state_path.display())))?;
+    let model = load_weights(&run.model, &ckpt.join("model.safetensors"), device)?;
+    let opt_path = ckpt.join("optimizer.safetensors");
+    let bytes = std::fs::read(&opt_path).map_err(|e| ModelError::io(&opt_path, e))?;
+    let optimizer = AdamW::from_safetensors(settings, &bytes, device)?;
+    Ok((model, optimizer, state))
+}
+
+/// Drops log rows after `step` (written after the last checkpoint of an interrupted run).
+fn truncate_logs(dir: &RunDir, step: u64) -> Result<(), ModelError> {
+    for path in [dir.log(), dir.validation_log()] {
+        let text = std::fs::read_to_string(&path).map_err(|e| ModelError::io(&path, e))?;
+        let kept: String = text
+            .lines()
+            .enumerate()
+            .filter(|(i, line)| {
+                *i == 0
+                    || line.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step)
+            })
+            .map(|(_, line)| format!("{line}\n"))
+            .collect();
+        write_file(&path, kept.as_bytes())?;
+    }
+    Ok(())
+}
+
+fn write_plot(dir: &RunDir) -> Result<(), ModelError> {
+    use armo_render::plot::{Series, log_chart};
+    let column = |path: &Path, col: usize, filter: Option<&str>| -> Vec<(f64, f64)> {
+        std::fs::read_to_string(path)
+            .unwrap_or_default()
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                if filter.is_some_and(|name| f.get(1) != Some(&name)) {
+                    return None;
+                }
+                Some((f.first()?.parse().ok()?, f.get(col)?.parse().ok()?))
+            })
+            .collect()
+    };
+    let mut series = vec![Series { points: column(&dir.log(), 2, None), color: [30, 90, 200] }];
+    for (name, color) in [("generated", [220, 60, 40]), ("real", [40, 160, 60])] {
+        series.push(Series { points: column(&dir.validation_log(), 3, Some(name)), color });
+    }
+    let png = log_chart(&series, 800, 400).encode_png().map_err(|e| ModelError::Checkpoint(e.to_string()))?;
+    write_file(&dir.plot(), &png)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ModelError> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| ModelError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
+}
+
+fn append(path: &Path, line: &str) -> Result<(), ModelError> {
+    let mut f = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| ModelError::io(path, e))?;
+    f.write_all(line.as_bytes()).map_err(|e| ModelError::io(path, e))
+}
