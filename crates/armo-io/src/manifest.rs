@@ -76,3 +76,43 @@ impl Manifest {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry(id: &str, category: &str, split: Option<&str>) -> ManifestEntry {
+        ManifestEntry {
+            id: id.into(),
+            category: category.into(),
+            split: split.map(str::to_string),
+            ..ManifestEntry::default()
+        }
+    }
+
+    #[test]
+    fn missing_splits_are_20_to_1_per_category_and_stable() {
+        let mut entries: Vec<ManifestEntry> =
+            (0..42).map(|i| entry(&format!("a{i}"), "animal", None)).collect();
+        entries.extend((0..5).map(|i| entry(&format!("p{i}"), "plant", None)));
+        entries.push(entry("given", "plant", Some("train")));
+        let mut m = Manifest { dir: PathBuf::new(), entries };
+        m.assign_missing_splits();
+        let tests = |cat: &str| {
+            m.entries.iter().filter(|e| e.category == cat && e.split.as_deref() == Some("test")).count()
+        };
+        assert_eq!(tests("animal"), 2);
+        assert_eq!(tests("plant"), 1, "a small category still gets one test model");
+        assert_eq!(m.entries.last().unwrap().split.as_deref(), Some("train"), "a given split is kept");
+        // Adding a plant does not move any animal.
+        let before: Vec<_> =
+            m.entries.iter().filter(|e| e.category == "animal").map(|e| e.split.clone()).collect();
+        let mut grown = Manifest { dir: PathBuf::new(), entries: m.entries.clone() };
+        grown.entries.iter_mut().for_each(|e| e.split = None);
+        grown.entries.push(entry("p9", "plant", None));
+        grown.assign_missing_splits();
+        let after: Vec<_> =
+            grown.entries.iter().filter(|e| e.category == "animal").map(|e| e.split.clone()).collect();
+        assert_eq!(before, after);
+    }
+}

@@ -1,7 +1,8 @@
 //! The autoregressive auto-encoder (paper §4.2, Fig. 3a).
 //!
-//! Encoder F_j: each joint's (parent xyz, joint xyz) pair gets a sin/cos frequency embedding;
-//! M learnable queries cross-attend to the (padded, masked) joints, then self-attend; a linear
+//! Encoder F_j: each joint's (parent xyz, joint xyz) pair gets a sin/cos frequency embedding
+//! plus an embedding of its index in the token order (the paper's padded joint sequence); M
+//! learnable queries cross-attend to the (padded, masked) joints, then self-attend; a linear
 //! map gives the latent L (M × C). Decoder F_a: a causal GPT whose sequence is the latent (mapped
 //! back to the model width), then BOS, then the skeleton tokens; it is trained by next-token
 //! cross-entropy with EOS as the last target.
@@ -18,6 +19,9 @@ use crate::nn::{Block, CrossBlock};
 #[derive(Module, Debug)]
 pub struct ArAe {
     joint_embedding: Linear,
+    /// Each joint's place in the token order: the encoder knows which joint is written k-th,
+    /// so decoding pair k is a lookup rather than a sort of the joint set.
+    joint_order: Embedding,
     queries: Param<Tensor<2>>,
     cross: CrossBlock,
     encoder: Vec<Block>,
@@ -56,6 +60,9 @@ impl ArAe {
         let vocab = config.vocab().size() as usize;
         Self {
             joint_embedding: LinearConfig::new(feature_width(config.frequency_bands), d).init(device),
+            joint_order: EmbeddingConfig::new(config.max_joints, d)
+                .with_initializer(small.clone())
+                .init(device),
             queries: small.init([config.latent_tokens, d], device),
             cross: CrossBlock::new(d, config.heads, config.mlp_ratio, device),
             encoder: (0..config.encoder_layers)
@@ -83,7 +90,9 @@ impl ArAe {
     pub fn encode(&self, features: Tensor<3>, padding: Tensor<2, Bool>) -> Tensor<3> {
         let [b, j, _] = features.dims();
         let [m, d] = self.queries.dims();
-        let joints = self.joint_embedding.forward(features);
+        let order =
+            Tensor::<1, Int>::arange(0..j as i64, &features.device()).reshape([1, j]).repeat_dim(0, b);
+        let joints = self.joint_embedding.forward(features) + self.joint_order.forward(order);
         let queries = self.queries.val().reshape([1, m, d]).repeat_dim(0, b);
         let mask = padding.reshape([b, 1, 1, j]).expand([b, self.heads, m, j]);
         let mut h = self.cross.forward(queries, joints, Some(mask));

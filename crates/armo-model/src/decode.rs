@@ -32,6 +32,8 @@ impl Sampling {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DecodeOptions {
     pub sampling: Sampling,
+    /// At least this many joints (EOS is refused before), capped by `max_joints`.
+    pub min_joints: usize,
     /// At most this many joints (and never more than the model's positions allow).
     pub max_joints: usize,
     /// Apply the grammar (off only to measure what it saves).
@@ -42,6 +44,7 @@ pub struct DecodeOptions {
 #[derive(Clone, Debug)]
 pub struct Grammar {
     vocab: Vocab,
+    min_joints: usize,
     max_joints: usize,
     tokens: Vec<u32>,
     /// Joint triples written so far.
@@ -50,7 +53,19 @@ pub struct Grammar {
 
 impl Grammar {
     pub fn new(vocab: Vocab, max_joints: usize) -> Self {
-        Self { vocab, max_joints: max_joints.max(1), tokens: Vec::new(), joints: Vec::new() }
+        Self::with_joint_range(vocab, 1, max_joints)
+    }
+
+    /// A grammar that also refuses EOS before `min_joints` joints (joint-count control).
+    pub fn with_joint_range(vocab: Vocab, min_joints: usize, max_joints: usize) -> Self {
+        let max_joints = max_joints.max(1);
+        Self {
+            vocab,
+            min_joints: min_joints.clamp(1, max_joints),
+            max_joints,
+            tokens: Vec::new(),
+            joints: Vec::new(),
+        }
     }
 
     pub fn tokens(&self) -> &[u32] {
@@ -62,7 +77,7 @@ impl Grammar {
         let slot = self.tokens.len() % TOKENS_PER_JOINT;
         let pair = &self.tokens[self.tokens.len() - slot..];
         if token == self.vocab.eos() {
-            return slot == 0 && !self.joints.is_empty();
+            return slot == 0 && self.joints.len() >= self.min_joints;
         }
         if !self.vocab.is_coordinate(token) {
             return false;
@@ -144,7 +159,8 @@ pub fn decode(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOpt
     let device = latent.device();
     let positions = model.max_positions();
     let max_joints = options.max_joints.min((positions - 1) / TOKENS_PER_JOINT);
-    let mut grammars: Vec<Grammar> = (0..b).map(|_| Grammar::new(vocab, max_joints)).collect();
+    let mut grammars: Vec<Grammar> =
+        (0..b).map(|_| Grammar::with_joint_range(vocab, options.min_joints, max_joints)).collect();
     let mut done = vec![false; b];
     let mut rngs: Vec<StdRng> =
         (0..b).map(|i| StdRng::seed_from_u64(options.sampling.seed ^ i as u64)).collect();

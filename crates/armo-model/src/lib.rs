@@ -6,6 +6,7 @@
 
 pub mod arae;
 pub mod batch;
+pub mod bench;
 pub mod config;
 pub mod data;
 pub mod decode;
@@ -19,7 +20,9 @@ pub use arae::ArAe;
 pub use batch::{Batch, Example};
 pub use config::{ArAeConfig, DataConfig, RunConfig, TrainConfig};
 pub use decode::{DecodeOptions, Grammar, Sampling, decode};
-pub use train::{ValidationScore, ValidationSet, load_weights, reconstruct, save_weights, train, validate};
+pub use train::{
+    ValidationScore, ValidationSet, load_weights, reconstruct, save_weights, train, train_step, validate,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {

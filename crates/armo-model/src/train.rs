@@ -182,15 +182,12 @@ pub fn train(
         let step = state.step + 1;
         let examples = data.batch(tc.seed, step, tc.batch_size);
         let batch = Batch::new(&examples, run.model.vocab(), run.model.frequency_bands, &device);
-        let loss = model.loss(&batch);
-        let loss_value = loss.clone().into_scalar::<f32>() as f64;
+        let lr = learning_rate(tc, step);
+        let (updated, loss_value, grad_norm) = train_step(model, &mut optimizer, &batch, lr, tc.clip_norm);
+        model = updated;
         if !loss_value.is_finite() {
             return Err(ModelError::Diverged { step, loss: loss_value });
         }
-        let grads = GradientsParams::from_grads(loss.backward(), &model);
-        let lr = learning_rate(tc, step);
-        let (updated, grad_norm) = optimizer.step(model, grads, lr, tc.clip_norm);
-        model = updated;
         state.step = step;
         state.tokens += batch.target_count as u64;
         window.1 += batch.target_count as u64;
@@ -244,6 +241,22 @@ pub fn train(
     })
 }
 
+/// One optimisation step on `batch`: returns the updated model, the loss before the update and
+/// the gradient norm before clipping.
+pub fn train_step(
+    model: ArAe,
+    optimizer: &mut AdamW,
+    batch: &Batch,
+    lr: f64,
+    clip_norm: f64,
+) -> (ArAe, f64, f64) {
+    let loss = model.loss(batch);
+    let loss_value = loss.clone().into_scalar::<f32>() as f64;
+    let grads = GradientsParams::from_grads(loss.backward(), &model);
+    let (model, grad_norm) = optimizer.step(model, grads, lr, clip_norm);
+    (model, loss_value, grad_norm)
+}
+
 /// Greedy, grammar-constrained reconstruction of every validation skeleton.
 pub fn validate(
     model: &ArAe,
@@ -252,8 +265,12 @@ pub fn validate(
 ) -> Vec<ValidationScore> {
     let device = Device::flex();
     let eval_space = Normalization { center: armo_core::Vec3::ZERO, scale: 0.5 };
-    let options =
-        DecodeOptions { sampling: Sampling::GREEDY, max_joints: config.max_joints, constrained: true };
+    let options = DecodeOptions {
+        sampling: Sampling::GREEDY,
+        min_joints: 1,
+        max_joints: config.max_joints,
+        constrained: true,
+    };
     sets.iter()
         .filter(|s| !s.skeletons.is_empty())
         .map(|set| {

@@ -23,6 +23,23 @@ enum What {
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
+    /// ArAE training tokens/s and decode ms/token on a fixed synthetic batch (compare with
+    /// `python bench/pytorch_arae.py --config C` on the same machine).
+    Model {
+        #[arg(long, default_value = "configs/arae-small.json")]
+        config: std::path::PathBuf,
+        #[arg(long, default_value_t = 16)]
+        batch: usize,
+        /// Joints per skeleton (6 tokens each).
+        #[arg(long, default_value_t = 32)]
+        joints: usize,
+        /// Timed training steps (after 2 warm-up steps; the median is reported).
+        #[arg(long, default_value_t = 5)]
+        steps: usize,
+        /// Also write the report as JSON.
+        #[arg(long)]
+        json: Option<std::path::PathBuf>,
+    },
     /// Time and peak memory of a skinning method on a synthetic star-shaped creature.
     Skin {
         #[arg(long, default_value_t = 50_000)]
@@ -42,6 +59,33 @@ enum What {
 pub fn run(args: Args) -> Result<()> {
     match args.what {
         What::Synth { count, seed } => synth(count, seed),
+        What::Model { config, batch, joints, steps, json } => {
+            let run = armo_model::RunConfig::load(&config)?;
+            anyhow::ensure!(
+                joints >= 1 && joints <= run.model.max_joints,
+                "--joints must be in 1..={}",
+                run.model.max_joints
+            );
+            let r = armo_model::bench::run(&run.model, batch.max(1), joints, steps.max(1));
+            println!(
+                "ArAE {} ({} parameters), batch {} × {} joints = {} tokens/step, {} threads:\n  \
+                 training: {:.3} s/step, {:.0} tokens/s\n  decoding: {:.2} ms/token (batch 1, KV cache)",
+                config.display(),
+                r.parameters,
+                r.batch_size,
+                r.joints,
+                r.tokens_per_step,
+                r.threads,
+                r.step_seconds,
+                r.train_tokens_per_second,
+                r.decode_ms_per_token
+            );
+            if let Some(path) = json {
+                let text = serde_json::to_string_pretty(&r)?;
+                armo_io::write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
+            }
+            Ok(())
+        }
         What::Skin { triangles, joints, resolution, method, repeat } => {
             let (mesh, skeleton) = star_creature(triangles, joints, 6);
             let options =

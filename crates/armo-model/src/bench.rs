@@ -1,0 +1,107 @@
+//! Throughput of the ArAE on a fixed synthetic batch (`armo bench model`): training tokens per
+//! second and decode milliseconds per token. `bench/pytorch_arae.py` builds the same network
+//! and batch in PyTorch, so the two can be compared on one machine.
+
+use std::time::Instant;
+
+use armo_core::{Skeleton, Vec3};
+use burn::module::Module;
+use burn::tensor::Device;
+
+use crate::arae::ArAe;
+use crate::batch::{Batch, Example};
+use crate::config::ArAeConfig;
+use crate::decode::{DecodeOptions, Sampling, decode};
+use crate::optim::{AdamW, AdamWSettings};
+use crate::train::{ORDERING, train_step};
+
+/// A skeleton of `joints` joints: a spine with side branches, spread over model space.
+pub fn bench_skeleton(joints: usize, variant: usize) -> Skeleton {
+    let positions = (0..joints)
+        .map(|i| {
+            let t = i as f32 / joints.max(1) as f32;
+            let side = if i % 3 == 0 {
+                0.0
+            } else if i % 3 == 1 {
+                0.6
+            } else {
+                -0.6
+            };
+            Vec3::new(side * t + 0.01 * variant as f32, -0.9 + 1.8 * t, 0.3 * (7.0 * t).sin())
+        })
+        .collect();
+    let parents = (0..joints)
+        .map(|i| if i == 0 { None } else { Some(if i % 3 == 0 { i - 3 } else { i - i % 3 }) })
+        .collect();
+    Skeleton { names: (0..joints).map(|i| format!("j{i}")).collect(), positions, parents }
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchReport {
+    pub parameters: usize,
+    pub batch_size: usize,
+    pub joints: usize,
+    /// Target tokens per training step (EOS included).
+    pub tokens_per_step: usize,
+    /// Median seconds of one training step (forward, backward, AdamW).
+    pub step_seconds: f64,
+    pub train_tokens_per_second: f64,
+    /// Median milliseconds per decoded token, batch 1, greedy, with the key/value cache.
+    pub decode_ms_per_token: f64,
+    pub threads: usize,
+}
+
+pub fn run(config: &ArAeConfig, batch_size: usize, joints: usize, steps: usize) -> BenchReport {
+    let device = Device::flex().autodiff();
+    device.seed(0);
+    let examples: Vec<Example> = (0..batch_size)
+        .map(|v| Example::new(&bench_skeleton(joints, v), ORDERING, config.quantizer()))
+        .collect();
+    let batch = Batch::new(&examples, config.vocab(), config.frequency_bands, &device);
+    let mut model = ArAe::new(config, &device);
+    let parameters = model.num_params();
+    let mut optimizer =
+        AdamW::new(AdamWSettings { beta1: 0.9, beta2: 0.99, epsilon: 1e-8, weight_decay: 0.01 });
+    let mut times = Vec::new();
+    for i in 0..steps + 2 {
+        let start = Instant::now();
+        let (m, _, _) = train_step(model, &mut optimizer, &batch, 1e-4, 1.0);
+        model = m;
+        if i >= 2 {
+            times.push(start.elapsed().as_secs_f64());
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let step_seconds = times[times.len() / 2];
+
+    let inference = model.valid();
+    let cpu = Device::flex();
+    let one = Batch::new(&examples[..1], config.vocab(), config.frequency_bands, &cpu);
+    let latent = inference.encode(one.features, one.padding);
+    // Unconstrained greedy decoding of an untrained-for-this model may stop early; the grammar
+    // with a fixed joint cap makes every run decode the same number of tokens.
+    let options = DecodeOptions {
+        sampling: Sampling::GREEDY,
+        min_joints: joints,
+        max_joints: joints,
+        constrained: true,
+    };
+    let mut per_token = Vec::new();
+    for _ in 0..3 {
+        let start = Instant::now();
+        let tokens = decode(&inference, latent.clone(), config.vocab(), &options);
+        let n = tokens[0].len().max(1);
+        per_token.push(start.elapsed().as_secs_f64() * 1000.0 / n as f64);
+    }
+    per_token.sort_by(f64::total_cmp);
+    BenchReport {
+        parameters,
+        batch_size,
+        joints,
+        tokens_per_step: batch.target_count,
+        step_seconds,
+        train_tokens_per_second: batch.target_count as f64 / step_seconds,
+        decode_ms_per_token: per_token[1],
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    }
+}

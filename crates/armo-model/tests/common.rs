@@ -1,0 +1,48 @@
+//! A tiny ArAE configuration for tests: trains in seconds on two cores.
+
+use armo_model::{ArAeConfig, DataConfig, RunConfig, TrainConfig};
+
+#[allow(dead_code)]
+pub fn tiny_model() -> ArAeConfig {
+    ArAeConfig {
+        bins: 256,
+        max_joints: 16,
+        d_model: 64,
+        heads: 4,
+        encoder_layers: 1,
+        decoder_layers: 2,
+        latent_tokens: 8,
+        latent_channels: 16,
+        frequency_bands: 6,
+        mlp_ratio: 2,
+    }
+}
+
+#[allow(dead_code)]
+pub fn tiny_run(steps: u64) -> RunConfig {
+    RunConfig {
+        model: tiny_model(),
+        data: DataConfig {
+            real_fraction: 0.0,
+            pose_probability: 0.5,
+            pose_max_degrees: 20.0,
+            max_joints: 16,
+        },
+        train: TrainConfig {
+            seed: 7,
+            steps,
+            batch_size: 4,
+            learning_rate: 3e-3,
+            warmup_steps: 2,
+            min_learning_rate: 1e-4,
+            weight_decay: 0.01,
+            beta1: 0.9,
+            beta2: 0.99,
+            clip_norm: 1.0,
+            log_every: 1,
+            validate_every: 1000,
+            checkpoint_every: 3,
+            validation_skeletons: 0,
+        },
+    }
+}

@@ -1,0 +1,124 @@
+//! The constrained decoder only emits sequences the detokeniser accepts without repair, for any
+//! model (random weights, random latents, sampling at temperature 1); and the grammar admits
+//! every real token sequence.
+
+mod common;
+
+use armo_model::decode::{DecodeOptions, Grammar, Sampling, decode};
+use armo_model::train::ORDERING;
+use armo_model::{ArAe, Example};
+use armo_synth::{Category, SynthConfig, generate_skeleton};
+use armo_tokens::{Strictness, TOKENS_PER_JOINT, detokenize};
+use burn::tensor::{Device, Distribution, Tensor};
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #[test]
+    fn random_models_decode_valid_sequences(seed in 0u64..1_000_000, cap in 1usize..10, top_k in 0usize..20) {
+        let config = common::tiny_model();
+        let device = Device::flex();
+        device.seed(seed);
+        let model = ArAe::new(&config, &device);
+        let latent = Tensor::<3>::random([3, config.latent_tokens, config.latent_channels], Distribution::Normal(0.0, 3.0), &device);
+        let options = DecodeOptions {
+            sampling: Sampling { temperature: 1.0, top_k, top_p: 0.95, seed },
+            min_joints: 1,
+            max_joints: cap,
+            constrained: true,
+        };
+        for tokens in decode(&model, latent, config.vocab(), &options) {
+            prop_assert_eq!(tokens.len() % TOKENS_PER_JOINT, 0);
+            prop_assert!(tokens.len() / TOKENS_PER_JOINT <= cap);
+            let d = detokenize(&tokens, config.vocab(), config.quantizer(), Strictness::Reject);
+            prop_assert!(d.is_ok(), "{:?}", d);
+            prop_assert_eq!(d.unwrap().skeleton.len(), tokens.len() / TOKENS_PER_JOINT);
+        }
+    }
+}
+
+#[test]
+fn grammar_admits_generated_skeletons() {
+    let config = common::tiny_model();
+    let vocab = config.vocab();
+    let q = config.quantizer();
+    let mut checked = 0;
+    for (i, category) in Category::ALL.iter().cycle().take(40).enumerate() {
+        let s = generate_skeleton(*category, i as u64, &SynthConfig::default()).skeleton;
+        let space = armo_core::Normalization::fit_bounds(
+            armo_core::bounds_of(&s.positions).unwrap().0,
+            armo_core::bounds_of(&s.positions).unwrap().1,
+            2.0,
+        );
+        let s = armo_core::Skeleton { positions: space.apply_all(&s.positions), ..s };
+        let example = Example::new(&s, ORDERING, q);
+        let mut joints: Vec<&[u32]> = example.tokens.chunks(TOKENS_PER_JOINT).map(|c| &c[3..]).collect();
+        joints.sort();
+        if joints.windows(2).any(|w| w[0] == w[1]) {
+            continue; // two joints in one bin: the grammar rightly refuses the repeat
+        }
+        let mut grammar = Grammar::new(vocab, 100);
+        for &t in &example.tokens {
+            assert!(
+                grammar.allows(t),
+                "{category:?} seed {i}: token {t} refused at {}",
+                grammar.tokens().len()
+            );
+            grammar.push(t);
+        }
+        assert!(grammar.allows(vocab.eos()));
+        checked += 1;
+    }
+    assert!(checked >= 30, "only {checked} skeletons without repeated bins");
+}
+
+#[test]
+fn grammar_forces_root_parent_and_eos_at_the_cap() {
+    let vocab = common::tiny_model().vocab();
+    let mut g = Grammar::new(vocab, 1);
+    assert!(!g.allows(vocab.eos()), "EOS before any joint");
+    for t in [10, 20, 30] {
+        g.push(t);
+    }
+    assert!(g.allows(10) && !g.allows(11), "the root's parent is the root");
+    for t in [10, 20, 30] {
+        g.push(t);
+    }
+    assert!(g.allows(vocab.eos()));
+    assert!((0..vocab.bins).all(|t| !g.allows(t)), "the joint cap forces EOS");
+}
+
+#[test]
+fn cached_decoding_matches_the_full_forward_pass() {
+    let config = common::tiny_model();
+    let device = Device::flex();
+    device.seed(11);
+    let model = ArAe::new(&config, &device);
+    let latent = Tensor::<3>::random(
+        [2, config.latent_tokens, config.latent_channels],
+        Distribution::Normal(0.0, 1.0),
+        &device,
+    );
+    let tokens: Vec<i64> = vec![config.vocab().bos() as i64, 5, 9, 200, 5, 9, 200, 5, 9, 200, 17, 3, 88];
+    let t = tokens.len();
+    let both: Vec<i64> = tokens.iter().chain(&tokens).copied().collect();
+    let inputs =
+        Tensor::<2, burn::tensor::Int>::from_data(burn::tensor::TensorData::new(both, [2, t]), &device);
+    let full: Vec<f32> = model.logits(latent.clone(), inputs).into_data().try_to_vec().unwrap();
+    let mut cache = armo_model::arae::DecoderCache::default();
+    let mut steps = vec![model.start_decoding(latent, config.vocab().bos(), &mut cache)];
+    for &token in &tokens[1..] {
+        let next = burn::tensor::TensorData::new(vec![token; 2], [2]);
+        steps.push(model.decode_next(Tensor::from_data(next, &device), &mut cache));
+    }
+    let v = config.vocab().size() as usize;
+    for (i, step) in steps.into_iter().enumerate() {
+        let cached: Vec<f32> = step.into_data().try_to_vec().unwrap();
+        for row in 0..2 {
+            let expected = &full[(row * t + i) * v..(row * t + i + 1) * v];
+            let got = &cached[row * v..(row + 1) * v];
+            let worst = expected.iter().zip(got).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+            assert!(worst < 1e-3, "position {i}, row {row}: logits differ by {worst}");
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! Stopping a run and resuming it from its checkpoint gives bit-identical weights and the same
+//! losses as running it straight through. (One test in this binary: burn's seed is global.)
+
+mod common;
+
+use armo_model::data::TrainingData;
+use armo_model::train::{ORDERING, Quiet};
+
+fn losses(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("log.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
+        .collect()
+}
+
+/// Every float parameter's values, by path.
+struct Collect<'a>(&'a mut Vec<(String, Vec<f32>)>, Vec<String>);
+
+impl burn::module::ModuleVisitor for Collect<'_> {
+    fn enter_module(&mut self, name: &str, _: &str) {
+        self.1.push(name.to_string());
+    }
+    fn exit_module(&mut self, _: &str, _: &str) {
+        self.1.pop();
+    }
+    fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<burn::tensor::Tensor<D>>) {
+        self.0.push((self.1.join("."), param.val().into_data().try_to_vec().unwrap()));
+    }
+}
+
+#[test]
+fn resumed_run_matches_uninterrupted_run() {
+    let run = common::tiny_run(6);
+    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let tmp = tempfile::tempdir().unwrap();
+    let (straight, split) = (tmp.path().join("straight"), tmp.path().join("split"));
+
+    let a = armo_model::train(&run, &data, &[], &straight, false, None, &Quiet).unwrap();
+    assert_eq!(a.step, 6);
+
+    let first = armo_model::train(&run, &data, &[], &split, false, Some(3), &Quiet).unwrap();
+    assert_eq!(first.step, 3);
+    assert!(!split.join("model.safetensors").exists(), "a paused run has no final weights");
+    // Starting again without --resume must refuse rather than overwrite.
+    assert!(armo_model::train(&run, &data, &[], &split, false, None, &Quiet).is_err());
+    let b = armo_model::train(&run, &data, &[], &split, true, None, &Quiet).unwrap();
+    assert_eq!(b.step, 6);
+
+    assert_eq!(losses(&straight), losses(&split));
+    let device = burn::tensor::Device::flex();
+    let weights = |dir: &std::path::Path| -> Vec<(String, Vec<f32>)> {
+        let model = armo_model::load_weights(&run.model, &dir.join("model.safetensors"), &device).unwrap();
+        let mut out = Vec::new();
+        let mut collect = Collect(&mut out, Vec::new());
+        burn::module::Module::visit(&model, &mut collect);
+        out
+    };
+    let (wa, wb) = (weights(&straight), weights(&split));
+    assert_eq!(wa.len(), wb.len());
+    for ((name, a), (_, b)) in wa.iter().zip(&wb) {
+        assert!(a == b, "{name} differs after resume");
+    }
+    // The optimizer moments, too.
+    let oa = std::fs::read(straight.join("checkpoint/optimizer.safetensors")).unwrap();
+    let ob = std::fs::read(split.join("checkpoint/optimizer.safetensors")).unwrap();
+    assert!(oa == ob, "optimizer state differs after resume");
+}
