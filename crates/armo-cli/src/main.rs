@@ -35,7 +35,24 @@ enum Command {
     Train(commands::train::Args),
 }
 
+/// glibc hands freed blocks above its mmap threshold straight back to the kernel; training frees
+/// and reallocates tensors of megabytes every step, and that churn cost a quarter of the wall
+/// time in system calls (measured: 26 s of 96 s). Keep freed memory for reuse instead.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn tune_allocator() {
+    // SAFETY: mallopt only sets allocator parameters; it runs before any other thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 512 << 20);
+        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn tune_allocator() {}
+
 fn main() -> ExitCode {
+    tune_allocator();
     let cli = Cli::parse();
     let level = match cli.verbose {
         0 => "warn",

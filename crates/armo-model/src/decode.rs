@@ -102,7 +102,7 @@ impl Grammar {
             return;
         }
         self.tokens.push(token);
-        if self.tokens.len() % TOKENS_PER_JOINT == 0 {
+        if self.tokens.len().is_multiple_of(TOKENS_PER_JOINT) {
             let n = self.tokens.len();
             self.joints.push([self.tokens[n - 3], self.tokens[n - 2], self.tokens[n - 1]]);
         }

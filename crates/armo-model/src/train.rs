@@ -193,7 +193,7 @@ pub fn train(
         window.1 += batch.target_count as u64;
         last_loss = loss_value;
         progress.step(step, loss_value);
-        if step % tc.log_every == 0 || step == last {
+        if step.is_multiple_of(tc.log_every) || step == last {
             let rate = window.1 as f64 / window.0.elapsed().as_secs_f64().max(1e-9);
             let seconds = seconds_before + session_start.elapsed().as_secs_f64();
             append(
@@ -202,7 +202,7 @@ pub fn train(
             )?;
             window = (Instant::now(), 0);
         }
-        if step % tc.validate_every == 0 || step == tc.steps {
+        if step.is_multiple_of(tc.validate_every) || step == tc.steps {
             validation_scores = validate(&model.valid(), &run.model, validation);
             for s in &validation_scores {
                 append(
@@ -222,7 +222,7 @@ pub fn train(
             }
             write_plot(&dir)?;
         }
-        if step % tc.checkpoint_every == 0 || step == last {
+        if step.is_multiple_of(tc.checkpoint_every) || step == last {
             state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
             save_checkpoint(&dir, &model, &optimizer, &state)?;
         }
@@ -456,4 +456,24 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ModelError> {
 fn append(path: &Path, line: &str) -> Result<(), ModelError> {
     let mut f = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| ModelError::io(path, e))?;
     f.write_all(line.as_bytes()).map_err(|e| ModelError::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn warm_up_then_cosine_to_the_minimum() {
+        let config: TrainConfig = serde_json::from_value(serde_json::json!({
+            "seed": 0, "steps": 110, "batch_size": 1, "learning_rate": 1.0, "warmup_steps": 10,
+            "min_learning_rate": 0.1, "weight_decay": 0.0, "beta1": 0.9, "beta2": 0.99, "clip_norm": 1.0,
+            "log_every": 1, "validate_every": 1, "checkpoint_every": 1, "validation_skeletons": 0
+        }))
+        .unwrap();
+        assert!((learning_rate(&config, 5) - 0.5).abs() < 1e-12);
+        assert!((learning_rate(&config, 10) - 1.0).abs() < 1e-12);
+        assert!((learning_rate(&config, 60) - 0.55).abs() < 1e-12, "half way: the mean of max and min");
+        assert!((learning_rate(&config, 110) - 0.1).abs() < 1e-12);
+        assert!((learning_rate(&config, 500) - 0.1).abs() < 1e-12, "stays at the minimum");
+    }
 }

@@ -40,7 +40,8 @@ struct ArAeArgs {
     #[arg(long)]
     config: PathBuf,
     /// Real rigged models: a folder with manifest.csv (its split column, or a 20:1 split per
-    /// category when it has none). Without it, generated skeletons only.
+    /// category when it has none), or a Parquet shard / folder of shards from `armo synth
+    /// --format parquet` (all used for training). Without it, generated skeletons only.
     #[arg(long)]
     data: Option<PathBuf>,
     /// Run folder (created; must not hold a run unless --resume).
@@ -100,6 +101,17 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
 
 /// Real rigged models split into (train, test).
 fn load_real(dir: &Path) -> Result<(Vec<RealModel>, Vec<RealModel>)> {
+    if let Some(shards) = parquet_shards(dir)? {
+        let mut train = Vec::new();
+        for shard in shards {
+            for r in armo_data::read_parquet(&shard)? {
+                if r.model.rig.is_some() {
+                    train.push(RealModel { id: r.id, category: r.category, model: r.model });
+                }
+            }
+        }
+        return Ok((train, Vec::new()));
+    }
     let mut manifest =
         Manifest::read(dir).with_context(|| format!("{}: --data needs a manifest.csv", dir.display()))?;
     manifest.assign_missing_splits();
@@ -115,6 +127,24 @@ fn load_real(dir: &Path) -> Result<(Vec<RealModel>, Vec<RealModel>)> {
         if entry.split.as_deref() == Some("test") { test.push(real) } else { train.push(real) }
     }
     Ok((train, test))
+}
+
+/// The Parquet shards at `path` (a file, or a folder holding `*.parquet` and no manifest).
+fn parquet_shards(path: &Path) -> Result<Option<Vec<PathBuf>>> {
+    let is_parquet = |p: &Path| p.extension().is_some_and(|e| e == "parquet");
+    if path.is_file() && is_parquet(path) {
+        return Ok(Some(vec![path.to_path_buf()]));
+    }
+    if !path.is_dir() || path.join("manifest.csv").is_file() {
+        return Ok(None);
+    }
+    let mut shards: Vec<PathBuf> = std::fs::read_dir(path)
+        .with_context(|| format!("{}: cannot list", path.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| is_parquet(p))
+        .collect();
+    shards.sort();
+    Ok((!shards.is_empty()).then_some(shards))
 }
 
 struct Bar(ProgressBar);
