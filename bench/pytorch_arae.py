@@ -85,6 +85,7 @@ class ArAE(nn.Module):
         super().__init__()
         d, vocab = c["d_model"], c["bins"] + 3
         self.joint = nn.Linear(6 * (1 + 2 * c["frequency_bands"]), d)
+        self.order = nn.Embedding(c["max_joints"], d)
         self.queries = nn.Parameter(torch.randn(c["latent_tokens"], d) * 0.02)
         self.cross = CrossBlock(d, c["heads"], c["mlp_ratio"])
         self.encoder = nn.ModuleList(Block(d, c["heads"], c["mlp_ratio"]) for _ in range(c["encoder_layers"]))
@@ -99,7 +100,8 @@ class ArAE(nn.Module):
     def encode(self, features, keep):
         b = features.shape[0]
         q = self.queries.unsqueeze(0).expand(b, -1, -1)
-        h = self.cross(q, self.joint(features), keep[:, None, None, :])
+        joints = self.joint(features) + self.order(torch.arange(features.shape[1]))
+        h = self.cross(q, joints, keep[:, None, None, :])
         for blk in self.encoder:
             h = blk(h, False)
         return self.to_latent(self.norm_latent(h))
