@@ -37,7 +37,8 @@ enum Command {
 
 /// glibc hands freed blocks above its mmap threshold straight back to the kernel; training frees
 /// and reallocates tensors of megabytes every step, and that churn cost a quarter of the wall
-/// time in system calls (measured: 26 s of 96 s). Keep freed memory for reuse instead.
+/// time in system calls (measured, 30 training steps: 96.7 s wall, 26.1 s system; with this,
+/// 75.9 s and 11.6 s). Keep freed memory for reuse instead.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn tune_allocator() {
     // SAFETY: mallopt only sets allocator parameters; it runs before any other thread exists.
