@@ -76,6 +76,14 @@ pub struct DataConfig {
     pub pose_max_degrees: f32,
     /// Training skeletons with more joints are skipped (≤ the model's `max_joints`).
     pub max_joints: usize,
+    /// Steps whose examples are drawn together and sorted by length before being split into
+    /// batches, so a batch pads less (1 = off; measured: 49% of a padded batch is real at 1).
+    #[serde(default = "one")]
+    pub length_grouping: u64,
+}
+
+fn one() -> u64 {
+    1
 }
 
 /// Optimiser, schedule and bookkeeping.

@@ -58,7 +58,22 @@ impl TrainingData {
     /// The examples of training step `step`: each is real with probability `real_fraction` (a
     /// category drawn uniformly, then a model of it), else generated (a category drawn
     /// uniformly); then posed with probability `pose_probability`.
+    ///
+    /// With `length_grouping` g > 1, steps come in groups of g: the group's g·size examples are
+    /// drawn together, sorted by length, and step k of the group takes the k-th slice.
     pub fn batch(&self, seed: u64, step: u64, size: usize) -> Vec<Example> {
+        let g = self.config.length_grouping.max(1);
+        if g == 1 {
+            return self.draw(seed, step, size);
+        }
+        let group = step.saturating_sub(1) / g;
+        let mut pool = self.draw(seed ^ 0x5bd1_e995, group, size * g as usize);
+        pool.sort_by_key(|e| e.tokens.len());
+        let k = (step.saturating_sub(1) % g) as usize;
+        pool.drain(k * size..(k + 1) * size).collect()
+    }
+
+    fn draw(&self, seed: u64, step: u64, size: usize) -> Vec<Example> {
         let mut rng = StdRng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ step);
         let mut out = Vec::with_capacity(size);
         while out.len() < size {

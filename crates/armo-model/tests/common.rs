@@ -27,6 +27,8 @@ pub fn tiny_run(steps: u64) -> RunConfig {
             pose_probability: 0.5,
             pose_max_degrees: 20.0,
             max_joints: 16,
+            // Steps 1–2, 3–4, 5–6 are drawn together; the resume test stops at 3, mid-group.
+            length_grouping: 2,
         },
         train: TrainConfig {
             seed: 7,
