@@ -4,7 +4,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
+use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use safetensors::tensor::{Dtype, TensorView};
@@ -63,7 +63,7 @@ impl AdamW {
             for (kind, t) in [("first", &m.first), ("second", &m.second)] {
                 let values: Vec<f32> =
                     t.to_data().try_to_vec::<f32>().map_err(|e| ModelError::Tensor(format!("{e:?}")))?;
-                buffers.push((format!("{kind}.{path}"), vec![values.len()], bytemuck_f32(&values)));
+                buffers.push((format!("{kind}.{path}"), vec![values.len()], f32_le_bytes(&values)));
             }
         }
         let views = buffers
@@ -112,7 +112,7 @@ impl AdamW {
     }
 }
 
-fn bytemuck_f32(values: &[f32]) -> Vec<u8> {
+fn f32_le_bytes(values: &[f32]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
@@ -155,13 +155,13 @@ impl ModuleMapper for Update<'_> {
         let Some(grad) = self.grads.remove::<D>(id) else {
             return Param::from_mapped_value(id, tensor, mapper);
         };
-        let updated = self.update(id, tensor.inner(), grad);
+        let updated = self.update(tensor.inner(), grad);
         Param::from_mapped_value(id, Tensor::from_inner(updated).require_grad(), mapper)
     }
 }
 
 impl Update<'_> {
-    fn update<const D: usize>(&mut self, _id: ParamId, value: Tensor<D>, grad: Tensor<D>) -> Tensor<D> {
+    fn update<const D: usize>(&mut self, value: Tensor<D>, grad: Tensor<D>) -> Tensor<D> {
         let s = self.optimizer.settings;
         let t = self.optimizer.steps as i32;
         let shape = value.shape();
