@@ -7,7 +7,7 @@
 //! back to the model width), then BOS, then the skeleton tokens; it is trained by next-token
 //! cross-entropy with EOS as the last target.
 
-use burn::module::{Module, Param};
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Bool, Device, Int, Tensor};
@@ -58,7 +58,7 @@ impl ArAe {
         let d = config.d_model;
         let small = burn::module::Initializer::Normal { mean: 0.0, std: 0.02 };
         let vocab = config.vocab().size() as usize;
-        Self {
+        let model = Self {
             joint_embedding: LinearConfig::new(feature_width(config.frequency_bands), d).init(device),
             joint_order: EmbeddingConfig::new(config.max_joints, d)
                 .with_initializer(small.clone())
@@ -82,7 +82,17 @@ impl ArAe {
             norm_out: LayerNormConfig::new(d).init(device),
             head: LinearConfig::new(d, vocab).init(device),
             heads: config.heads,
+        };
+        // burn draws a parameter's initial value when it is first used; draw them all now, in
+        // field order, so the weights depend on the seed alone and not on what touches them first.
+        struct Draw;
+        impl ModuleVisitor for Draw {
+            fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+                param.val();
+            }
         }
+        model.visit(&mut Draw);
+        model
     }
 
     /// Latents `[B, M, C]` of joint features `[B, J, F]`; `padding` `[B, J]` is true for the
@@ -132,13 +142,18 @@ impl ArAe {
 
     /// Mean next-token cross-entropy over the non-padded targets of `batch`.
     pub fn loss(&self, batch: &Batch) -> Tensor<1> {
+        self.loss_sum(batch) / batch.target_count as f64
+    }
+
+    /// The cross-entropy of [`loss`](Self::loss) summed over the targets, not averaged.
+    pub fn loss_sum(&self, batch: &Batch) -> Tensor<1> {
         let latent = self.encode(batch.features.clone(), batch.padding.clone());
         let logits = self.logits(latent, batch.inputs.clone());
         let [b, t, v] = logits.dims();
         let log_p = log_softmax(logits.reshape([b * t, v]), 1);
         let picked = log_p.gather(1, batch.targets.clone().reshape([b * t, 1]));
         let weights = batch.target_weights.clone().reshape([b * t, 1]);
-        (picked * weights).sum().neg() / batch.target_count as f64
+        (picked * weights).sum().neg()
     }
 
     /// Starts incremental decoding: runs the prefix and BOS through the decoder, filling one

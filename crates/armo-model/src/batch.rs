@@ -47,6 +47,19 @@ pub struct Batch {
 }
 
 impl Batch {
+    /// `examples` split into `parts` batches of (nearly) equal size, in order, for a step whose
+    /// forward and backward passes run on several threads at once.
+    pub fn shards(
+        examples: &[Example],
+        parts: usize,
+        vocab: Vocab,
+        bands: usize,
+        device: &Device,
+    ) -> Vec<Self> {
+        let size = examples.len().div_ceil(parts.max(1)).max(1);
+        examples.chunks(size).map(|chunk| Self::new(chunk, vocab, bands, device)).collect()
+    }
+
     pub fn new(examples: &[Example], vocab: Vocab, bands: usize, device: &Device) -> Self {
         assert!(!examples.is_empty(), "a batch needs an example");
         let b = examples.len();

@@ -43,6 +43,8 @@ pub struct BenchReport {
     pub joints: usize,
     /// Target tokens per training step (EOS included).
     pub tokens_per_step: usize,
+    /// Threads each running the forward and backward pass of a part of the batch.
+    pub shards: usize,
     /// Median seconds of one training step (forward, backward, AdamW).
     pub step_seconds: f64,
     pub train_tokens_per_second: f64,
@@ -51,13 +53,20 @@ pub struct BenchReport {
     pub threads: usize,
 }
 
-pub fn run(config: &ArAeConfig, batch_size: usize, joints: usize, steps: usize) -> BenchReport {
+pub fn run(
+    config: &ArAeConfig,
+    batch_size: usize,
+    joints: usize,
+    steps: usize,
+    shards: usize,
+) -> BenchReport {
     let device = Device::flex().autodiff();
     device.seed(0);
     let examples: Vec<Example> = (0..batch_size)
         .map(|v| Example::new(&bench_skeleton(joints, v), ORDERING, config.quantizer()))
         .collect();
-    let batch = Batch::new(&examples, config.vocab(), config.frequency_bands, &device);
+    let batch = Batch::shards(&examples, shards, config.vocab(), config.frequency_bands, &device);
+    let tokens_per_step: usize = batch.iter().map(|b| b.target_count).sum();
     let mut model = ArAe::new(config, &device);
     let parameters = model.num_params();
     let mut optimizer =
@@ -98,9 +107,10 @@ pub fn run(config: &ArAeConfig, batch_size: usize, joints: usize, steps: usize) 
         parameters,
         batch_size,
         joints,
-        tokens_per_step: batch.target_count,
+        tokens_per_step,
+        shards: batch.len(),
         step_seconds,
-        train_tokens_per_second: batch.target_count as f64 / step_seconds,
+        train_tokens_per_second: tokens_per_step as f64 / step_seconds,
         decode_ms_per_token: per_token[1],
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
     }

@@ -107,6 +107,15 @@ pub struct TrainConfig {
     pub checkpoint_every: u64,
     /// Validation skeletons per source (generated and real held-out) decoded greedily.
     pub validation_skeletons: usize,
+    /// Each batch is split into this many shards whose forward and backward passes run on
+    /// separate threads (1 = one pass over the whole batch; measured: 2 shards train 1.8×
+    /// faster on 2 cores). Part of the run: the sums' rounding depends on it.
+    #[serde(default = "one_shard")]
+    pub parallel_shards: usize,
+}
+
+fn one_shard() -> usize {
+    1
 }
 
 /// One file holds everything a run needs.

@@ -9,10 +9,11 @@ use std::time::Instant;
 
 use armo_core::{Normalization, Skeleton};
 use armo_tokens::{Ordering, Strictness, detokenize};
-use burn::module::Module;
-use burn::optim::GradientsParams;
+use burn::module::{Module, ModuleMapper, Param};
+use burn::optim::{GradientsAccumulator, GradientsParams};
 use burn::store::{ModuleSnapshot, SafetensorsStore};
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::ModelError;
@@ -181,16 +182,23 @@ pub fn train(
     while state.step < last {
         let step = state.step + 1;
         let examples = data.batch(tc.seed, step, tc.batch_size);
-        let batch = Batch::new(&examples, run.model.vocab(), run.model.frequency_bands, &device);
+        let shards = Batch::shards(
+            &examples,
+            tc.parallel_shards,
+            run.model.vocab(),
+            run.model.frequency_bands,
+            &device,
+        );
+        let targets: usize = shards.iter().map(|s| s.target_count).sum();
         let lr = learning_rate(tc, step);
-        let (updated, loss_value, grad_norm) = train_step(model, &mut optimizer, &batch, lr, tc.clip_norm);
+        let (updated, loss_value, grad_norm) = train_step(model, &mut optimizer, &shards, lr, tc.clip_norm);
         model = updated;
         if !loss_value.is_finite() {
             return Err(ModelError::Diverged { step, loss: loss_value });
         }
         state.step = step;
-        state.tokens += batch.target_count as u64;
-        window.1 += batch.target_count as u64;
+        state.tokens += targets as u64;
+        window.1 += targets as u64;
         last_loss = loss_value;
         progress.step(step, loss_value);
         if step.is_multiple_of(tc.log_every) || step == last {
@@ -241,20 +249,48 @@ pub fn train(
     })
 }
 
-/// One optimisation step on `batch`: returns the updated model, the loss before the update and
-/// the gradient norm before clipping.
+/// One optimisation step on a batch split into `shards`: returns the updated model, the mean
+/// loss over all their targets before the update, and the gradient norm before clipping.
+///
+/// With several shards each runs its forward and backward pass on its own thread, through its
+/// own copy of the parameters: burn's autodiff keeps graphs that share a tensor under one lock,
+/// so shards using the same parameters would run their backward passes one after another.
 pub fn train_step(
     model: ArAe,
     optimizer: &mut AdamW,
-    batch: &Batch,
+    shards: &[Batch],
     lr: f64,
     clip_norm: f64,
 ) -> (ArAe, f64, f64) {
-    let loss = model.loss(batch);
-    let loss_value = loss.clone().into_scalar::<f32>() as f64;
-    let grads = GradientsParams::from_grads(loss.backward(), &model);
-    let (model, grad_norm) = optimizer.step(model, grads, lr, clip_norm);
+    let targets: usize = shards.iter().map(|s| s.target_count).sum();
+    let shard_step = |shard: &Batch| {
+        let replica = if shards.len() == 1 { model.clone() } else { own_leaves(model.clone()) };
+        let loss = replica.loss_sum(shard) / targets as f64;
+        let value = loss.clone().into_scalar::<f32>() as f64;
+        (value, GradientsParams::from_grads(loss.backward(), &replica))
+    };
+    let results: Vec<(f64, GradientsParams)> = shards.par_iter().map(shard_step).collect();
+    let mut accumulator = GradientsAccumulator::<ArAe>::new();
+    let mut loss_value = 0.0;
+    for (value, grads) in results {
+        loss_value += value;
+        accumulator.accumulate(&model, grads);
+    }
+    let (model, grad_norm) = optimizer.step(model, accumulator.grads(), lr, clip_norm);
     (model, loss_value, grad_norm)
+}
+
+/// `model` with each parameter a fresh autodiff leaf (same `ParamId`, same values), so its
+/// graph shares no node with another copy's.
+fn own_leaves(model: ArAe) -> ArAe {
+    struct Detach;
+    impl ModuleMapper for Detach {
+        fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            let (id, tensor, mapper) = param.consume();
+            Param::from_mapped_value(id, tensor.detach().require_grad(), mapper)
+        }
+    }
+    model.map(&mut Detach)
 }
 
 /// Greedy, grammar-constrained reconstruction of every validation skeleton.

@@ -45,6 +45,7 @@ pub fn tiny_run(steps: u64) -> RunConfig {
             validate_every: 1000,
             checkpoint_every: 3,
             validation_skeletons: 0,
+            parallel_shards: 2,
         },
     }
 }

@@ -44,7 +44,7 @@ fn tiny_model_memorises_four_skeletons() {
     let mut first = None;
     let mut last = f64::NAN;
     for _ in 0..300 {
-        let (m, loss, _) = train_step(model, &mut optimizer, &batch, 3e-3, 1.0);
+        let (m, loss, _) = train_step(model, &mut optimizer, std::slice::from_ref(&batch), 3e-3, 1.0);
         model = m;
         first.get_or_insert(loss);
         last = loss;

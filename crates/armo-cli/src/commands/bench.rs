@@ -36,6 +36,10 @@ enum What {
         /// Timed training steps (after 2 warm-up steps; the median is reported).
         #[arg(long, default_value_t = 5)]
         steps: usize,
+        /// Threads, each running the forward and backward pass of its shard of the batch
+        /// [default: the config's `train.parallel_shards`].
+        #[arg(long)]
+        shards: Option<usize>,
         /// Also write the report as JSON.
         #[arg(long)]
         json: Option<std::path::PathBuf>,
@@ -59,22 +63,24 @@ enum What {
 pub fn run(args: Args) -> Result<()> {
     match args.what {
         What::Synth { count, seed } => synth(count, seed),
-        What::Model { config, batch, joints, steps, json } => {
+        What::Model { config, batch, joints, steps, shards, json } => {
             let run = armo_model::RunConfig::load(&config)?;
             anyhow::ensure!(
                 joints >= 1 && joints <= run.model.max_joints,
                 "--joints must be in 1..={}",
                 run.model.max_joints
             );
-            let r = armo_model::bench::run(&run.model, batch.max(1), joints, steps.max(1));
+            let shards = shards.unwrap_or(run.train.parallel_shards).clamp(1, batch.max(1));
+            let r = armo_model::bench::run(&run.model, batch.max(1), joints, steps.max(1), shards);
             println!(
-                "ArAE {} ({} parameters), batch {} × {} joints = {} tokens/step, {} threads:\n  \
+                "ArAE {} ({} parameters), batch {} × {} joints = {} tokens/step in {} shards, {} threads:\n  \
                  training: {:.3} s/step, {:.0} tokens/s\n  decoding: {:.2} ms/token (batch 1, KV cache)",
                 config.display(),
                 r.parameters,
                 r.batch_size,
                 r.joints,
                 r.tokens_per_step,
+                r.shards,
                 r.threads,
                 r.step_seconds,
                 r.train_tokens_per_second,
