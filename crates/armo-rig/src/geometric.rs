@@ -285,7 +285,7 @@ fn douglas_peucker(chain: &[usize], nodes: &[Node], tolerance: f32, keep: &mut [
     let (far, distance) = chain[1..chain.len() - 1]
         .iter()
         .enumerate()
-        .map(|(k, &i)| (k + 1, point_segment_distance(nodes[i].position, a, b)))
+        .map(|(k, &i)| (k + 1, armo_geom::segment::segment_distance(nodes[i].position, a, b)))
         .max_by(|x, y| x.1.total_cmp(&y.1))
         .expect("interior nodes");
     if distance > tolerance {
@@ -293,13 +293,6 @@ fn douglas_peucker(chain: &[usize], nodes: &[Node], tolerance: f32, keep: &mut [
         douglas_peucker(&chain[..=far], nodes, tolerance, keep);
         douglas_peucker(&chain[far..], nodes, tolerance, keep);
     }
-}
-
-fn point_segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
-    let ab = b - a;
-    let t =
-        if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
-    p.distance(a + ab * t)
 }
 
 #[cfg(test)]

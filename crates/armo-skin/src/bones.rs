@@ -10,10 +10,7 @@ pub struct Segment {
 
 impl Segment {
     pub fn distance(&self, p: Vec3) -> f32 {
-        let ab = self.b - self.a;
-        let len2 = ab.length_squared();
-        let t = if len2 > 0.0 { ((p - self.a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-        p.distance(self.a + ab * t)
+        armo_geom::segment::segment_distance(p, self.a, self.b)
     }
 }
 
