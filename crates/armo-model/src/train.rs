@@ -310,32 +310,38 @@ pub fn validate(
     sets.iter()
         .filter(|s| !s.skeletons.is_empty())
         .map(|set| {
-            let mut cds = Vec::new();
-            let (mut exact, mut count_error) = (0usize, 0usize);
-            for chunk in set.skeletons.chunks(16) {
-                let examples: Vec<Example> =
-                    chunk.iter().map(|s| Example::new(s, ORDERING, config.quantizer())).collect();
-                let tokens = reconstruct(model, config, &examples, &options, &device);
-                for ((skeleton, example), tokens) in chunk.iter().zip(&examples).zip(&tokens) {
-                    exact += usize::from(*tokens == example.tokens);
-                    match detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair) {
-                        Ok(d) => {
-                            count_error += d.skeleton.len().abs_diff(skeleton.len());
-                            cds.push(100.0 * armo_eval::joint_chamfer(&d.skeleton, skeleton, &eval_space));
-                        }
-                        Err(_) => {
-                            count_error += skeleton.len();
+            // Per skeleton: (CD-J2J, exact, |joint count error|); chunks decode on all cores.
+            let scored: Vec<(f64, bool, usize)> = set
+                .skeletons
+                .par_chunks(16)
+                .flat_map_iter(|chunk| {
+                    let examples: Vec<Example> =
+                        chunk.iter().map(|s| Example::new(s, ORDERING, config.quantizer())).collect();
+                    let tokens = reconstruct(model, config, &examples, &options, &device);
+                    chunk
+                        .iter()
+                        .zip(examples)
+                        .zip(tokens)
+                        .map(|((skeleton, example), tokens)| {
+                            let exact = tokens == example.tokens;
                             // Nothing decoded: score it as the root alone would.
-                            let root = Skeleton {
-                                names: vec!["root".into()],
-                                positions: vec![armo_core::Vec3::ZERO],
-                                parents: vec![None],
-                            };
-                            cds.push(100.0 * armo_eval::joint_chamfer(&root, skeleton, &eval_space));
-                        }
-                    }
-                }
-            }
+                            let decoded =
+                                detokenize(&tokens, config.vocab(), config.quantizer(), Strictness::Repair)
+                                    .map(|d| d.skeleton)
+                                    .unwrap_or_else(|_| Skeleton {
+                                        names: vec!["root".into()],
+                                        positions: vec![armo_core::Vec3::ZERO],
+                                        parents: vec![None],
+                                    });
+                            let cd = 100.0 * armo_eval::joint_chamfer(&decoded, skeleton, &eval_space);
+                            (cd, exact, decoded.len().abs_diff(skeleton.len()))
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            let cds: Vec<f64> = scored.iter().map(|s| s.0).collect();
+            let exact = scored.iter().filter(|s| s.1).count();
+            let count_error: usize = scored.iter().map(|s| s.2).sum();
             let n = set.skeletons.len();
             let mut sorted = cds.clone();
             sorted.sort_by(f64::total_cmp);
@@ -370,6 +376,21 @@ pub fn save_weights(model: &ArAe, path: &Path) -> Result<(), ModelError> {
     let mut store = SafetensorsStore::from_file(&tmp);
     model.save_into(&mut store).map_err(|e| ModelError::Checkpoint(format!("{}: {e}", path.display())))?;
     std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
+}
+
+/// A trained run for inference (CPU): its config and its final weights, or its checkpoint's
+/// when the run has not finished; also says which file was loaded.
+pub fn load_run(root: &Path) -> Result<(RunConfig, ArAe, PathBuf), ModelError> {
+    let dir = RunDir::new(root);
+    let run = RunConfig::load(&dir.config())?;
+    let weights = [dir.weights(), dir.checkpoint().join("model.safetensors")]
+        .into_iter()
+        .find(|p| p.exists())
+        .ok_or_else(|| {
+            ModelError::Checkpoint(format!("{}: no model.safetensors or checkpoint/", root.display()))
+        })?;
+    let model = load_weights(&run.model, &weights, &Device::flex())?;
+    Ok((run, model, weights))
 }
 
 /// Loads weights saved by [`save_weights`] into a model built from `config` on `device`.

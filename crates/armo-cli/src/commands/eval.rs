@@ -1,8 +1,12 @@
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use armo_model::data::{TrainingData, real_skeleton};
+use armo_model::train::{ORDERING, load_run};
+use armo_model::{ValidationSet, validate};
 use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
+use rand::SeedableRng;
 
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
 ///
@@ -11,8 +15,13 @@ use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning
 /// from a folder (--pred) or from running a method on each GT mesh (--method). --skin adds the
 /// skinning figures (L1, influence precision/recall, deformation error).
 ///
+/// --arae RUN instead measures a trained skeleton auto-encoder: held-out skeletons (the GT's test
+/// split, plus generated ones) are encoded, decoded greedily with the grammar, and scored by
+/// CD-J2J against the input.
+///
 /// Examples:
 ///   armo eval --gt ../shared/data/rigged --method geometric
+///   armo eval --gt ../shared/data/rigged --arae models/arae-long --generated 512 --poses 4
 ///   armo eval --gt ../shared/data/rigged --skin-method gvb
 ///   armo eval --gt dataset/ --pred predictions/ --split test --json results.json
 #[derive(clap::Args)]
@@ -41,9 +50,23 @@ pub struct Args {
     /// Also write every model's metrics and the summaries as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// A trained ArAE run folder (config.json and model.safetensors, or checkpoint/): measure
+    /// how well it reconstructs held-out skeletons.
+    #[arg(long, conflicts_with_all = ["pred", "method", "skin_method", "skin"])]
+    arae: Option<PathBuf>,
+    /// With --arae: generated held-out skeletons (seeds no training run draws).
+    #[arg(long, default_value_t = 256, requires = "arae")]
+    generated: usize,
+    /// With --arae: random poses of each held-out real skeleton, besides its rest pose (joint
+    /// rotations up to the run's data.pose_max_degrees, as in training).
+    #[arg(long, default_value_t = 0, requires = "arae")]
+    poses: usize,
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if let Some(run) = &args.arae {
+        return eval_arae(&args, run);
+    }
     let gt = GroundTruth::open(&args.gt, args.split.as_deref())?;
     let skeleton = args.method.as_deref().map(skeleton_method).transpose()?;
     let skinning =
@@ -73,6 +96,53 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(path) = &args.json {
         let json =
             serde_json::json!({ "rows": table.rows, "summaries": table.summaries(), "seconds": seconds });
+        let text = serde_json::to_string_pretty(&json)?;
+        armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+    }
+    Ok(())
+}
+
+/// Reconstruction of held-out skeletons by a trained ArAE (see `--arae`).
+fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
+    let (run, model, weights) = load_run(run_dir)?;
+    let (_, test) = super::train::load_real(&args.gt)?;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(0);
+    let mut real = Vec::new();
+    for m in &test {
+        let poses = std::iter::once(None).chain((0..args.poses).map(|_| Some(run.data.pose_max_degrees)));
+        real.extend(poses.filter_map(|pose| real_skeleton(&m.model, pose, &mut rng)));
+    }
+    real.retain(|s| s.len() <= run.model.max_joints);
+    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let sets = [
+        ValidationSet { name: "generated".into(), skeletons: data.generated_validation(args.generated) },
+        ValidationSet { name: format!("real ({} test models)", test.len()), skeletons: real },
+    ];
+    let start = Instant::now();
+    let scores = validate(&model, &run.model, &sets);
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "ArAE {} ({}), greedy constrained decoding, CD-J2J % in evaluation space:\n",
+        run_dir.display(),
+        weights.display()
+    );
+    println!(
+        "| set | skeletons | CD-J2J mean | median | exact | joint count error |\n|---|---|---|---|---|---|"
+    );
+    for s in &scores {
+        println!(
+            "| {} | {} | {:.3} | {:.3} | {:.1}% | {:.2} |",
+            s.set,
+            s.skeletons,
+            s.cd_j2j,
+            s.cd_j2j_median,
+            100.0 * s.exact,
+            s.joint_count_error
+        );
+    }
+    eprintln!("decoded in {seconds:.1} s");
+    if let Some(path) = &args.json {
+        let json = serde_json::json!({ "weights": weights, "scores": scores, "seconds": seconds });
         let text = serde_json::to_string_pretty(&json)?;
         armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }

@@ -100,7 +100,7 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
 }
 
 /// Real rigged models split into (train, test).
-fn load_real(dir: &Path) -> Result<(Vec<RealModel>, Vec<RealModel>)> {
+pub(crate) fn load_real(dir: &Path) -> Result<(Vec<RealModel>, Vec<RealModel>)> {
     if let Some(shards) = parquet_shards(dir)? {
         let mut train = Vec::new();
         for shard in shards {
