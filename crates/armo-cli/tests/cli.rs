@@ -73,3 +73,47 @@ fn every_command_has_help() {
         assert!(text(&out.stdout).contains("Usage"), "{cmd:?}");
     }
 }
+
+#[test]
+fn train_resume_and_evaluate_a_tiny_arae() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("tiny.json");
+    std::fs::write(
+        &config,
+        r#"{
+  "model": { "bins": 256, "max_joints": 24, "d_model": 32, "heads": 2, "encoder_layers": 1,
+             "decoder_layers": 1, "latent_tokens": 4, "latent_channels": 8, "frequency_bands": 4,
+             "mlp_ratio": 2 },
+  "data": { "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24 },
+  "train": { "seed": 1, "steps": 6, "batch_size": 4, "learning_rate": 0.003, "warmup_steps": 2,
+             "min_learning_rate": 0.0001, "weight_decay": 0.01, "beta1": 0.9, "beta2": 0.99,
+             "clip_norm": 1.0, "log_every": 1, "validate_every": 3, "checkpoint_every": 2,
+             "validation_skeletons": 4, "parallel_shards": 2 }
+}"#,
+    )
+    .unwrap();
+    let run = dir.path().join("run");
+    let (config, run) = (config.to_str().unwrap(), run.to_str().unwrap());
+    let first = armo(&["train", "arae", "--config", config, "--out", run, "--stop-after", "3"]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let again = armo(&["train", "arae", "--config", config, "--out", run]);
+    assert!(!again.status.success(), "a second run into the same folder is refused");
+    assert!(text(&again.stderr).contains("--resume"));
+    let resumed = armo(&["train", "arae", "--config", config, "--out", run, "--resume"]);
+    assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+    let run_dir = Path::new(run);
+    for file in ["model.safetensors", "log.csv", "validation.csv", "loss.png", "checkpoint/state.json"] {
+        assert!(run_dir.join(file).is_file(), "{file}");
+    }
+    let log = std::fs::read_to_string(run_dir.join("log.csv")).unwrap();
+    assert_eq!(log.lines().count(), 1 + 6, "one row per step, none repeated by the resume");
+
+    let eval = armo(&["eval", "--arae", run, "--generated", "5"]);
+    assert!(eval.status.success(), "{}", text(&eval.stderr));
+    let table = text(&eval.stdout);
+    assert!(table.contains("| generated | 5 |"), "{table}");
+
+    let missing = armo(&["eval", "--arae", dir.path().to_str().unwrap()]);
+    assert!(!missing.status.success());
+    assert!(text(&missing.stderr).contains("config.json"), "{}", text(&missing.stderr));
+}

@@ -65,6 +65,18 @@ pub struct ValidationScore {
     pub exact: f64,
     /// Mean |joints decoded − joints given|.
     pub joint_count_error: f64,
+    /// Each skeleton of the set, in order.
+    pub per_skeleton: Vec<Reconstruction>,
+}
+
+/// How one skeleton came back through the auto-encoder.
+#[derive(Clone, Debug, Serialize)]
+pub struct Reconstruction {
+    pub joints: usize,
+    pub decoded_joints: usize,
+    /// Evaluation space ×100.
+    pub cd_j2j: f64,
+    pub exact: bool,
 }
 
 /// Per-step progress for a progress bar.
@@ -137,41 +149,7 @@ pub fn train(
     let dir = RunDir::new(out);
     let device = Device::flex().autodiff();
     let tc = &run.train;
-    let settings =
-        AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
-    let (mut model, mut optimizer, mut state) = if resume {
-        let saved = RunConfig::load(&dir.config())?;
-        if saved.model != run.model || saved.train != run.train || saved.data != run.data {
-            return Err(ModelError::Config(format!(
-                "{}: the run was started with another config; resume with the same one",
-                dir.config().display()
-            )));
-        }
-        let (model, optimizer, state) = load_checkpoint(&dir, run, settings, &device)?;
-        truncate_logs(&dir, state.step)?;
-        progress.message(&format!("resuming {} at step {}", out.display(), state.step));
-        (model, optimizer, state)
-    } else {
-        if dir.config().exists() {
-            return Err(ModelError::Config(format!(
-                "{} already holds a run: pass --resume to continue it, or choose another --out",
-                out.display()
-            )));
-        }
-        std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, e))?;
-        write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
-        write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
-        write_file(
-            &dir.validation_log(),
-            b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n",
-        )?;
-        device.seed(tc.seed);
-        (
-            ArAe::new(&run.model, &device),
-            AdamW::new(settings),
-            TrainState { step: 0, seconds: 0.0, tokens: 0 },
-        )
-    };
+    let (mut model, mut optimizer, mut state) = open_run(&dir, run, resume, &device, progress)?;
     let last = stop_after.unwrap_or(tc.steps).min(tc.steps);
     progress.start(state.step, last);
     let mut last_loss = f64::NAN;
@@ -212,23 +190,7 @@ pub fn train(
         }
         if step.is_multiple_of(tc.validate_every) || step == tc.steps {
             validation_scores = validate(&model.valid(), &run.model, validation);
-            for s in &validation_scores {
-                append(
-                    &dir.validation_log(),
-                    &format!(
-                        "{step},{},{},{:.4},{:.4},{:.4},{:.3}\n",
-                        s.set, s.skeletons, s.cd_j2j, s.cd_j2j_median, s.exact, s.joint_count_error
-                    ),
-                )?;
-                progress.message(&format!(
-                    "step {step}: {} CD-J2J {:.3}% (median {:.3}%), exact {:.0}%",
-                    s.set,
-                    s.cd_j2j,
-                    s.cd_j2j_median,
-                    100.0 * s.exact
-                ));
-            }
-            write_plot(&dir)?;
+            record_validation(&dir, step, &validation_scores, progress)?;
         }
         if step.is_multiple_of(tc.checkpoint_every) || step == last {
             state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
@@ -247,6 +209,80 @@ pub fn train(
         last_loss,
         validation: validation_scores,
     })
+}
+
+/// The model, optimizer and step a call of [`train`] starts from: the checkpoint in `dir` (whose
+/// config must be `run`) with `resume`, else a fresh model in a new run folder.
+fn open_run(
+    dir: &RunDir,
+    run: &RunConfig,
+    resume: bool,
+    device: &Device,
+    progress: &dyn Progress,
+) -> Result<(ArAe, AdamW, TrainState), ModelError> {
+    let tc = &run.train;
+    let settings =
+        AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
+    let out = &dir.root;
+    if resume {
+        let saved = RunConfig::load(&dir.config())?;
+        if saved.model != run.model || saved.train != run.train || saved.data != run.data {
+            return Err(ModelError::Config(format!(
+                "{}: the run was started with another config; resume with the same one",
+                dir.config().display()
+            )));
+        }
+        let (model, optimizer, state) = load_checkpoint(dir, run, settings, device)?;
+        truncate_logs(dir, state.step)?;
+        progress.message(&format!("resuming {} at step {}", out.display(), state.step));
+        Ok((model, optimizer, state))
+    } else {
+        if dir.config().exists() {
+            return Err(ModelError::Config(format!(
+                "{} already holds a run: pass --resume to continue it, or choose another --out",
+                out.display()
+            )));
+        }
+        std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, e))?;
+        write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
+        write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
+        write_file(
+            &dir.validation_log(),
+            b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n",
+        )?;
+        device.seed(tc.seed);
+        Ok((
+            ArAe::new(&run.model, device),
+            AdamW::new(settings),
+            TrainState { step: 0, seconds: 0.0, tokens: 0 },
+        ))
+    }
+}
+
+/// Appends validation scores of `step` to the run's CSV, reports them, and redraws the plot.
+fn record_validation(
+    dir: &RunDir,
+    step: u64,
+    scores: &[ValidationScore],
+    progress: &dyn Progress,
+) -> Result<(), ModelError> {
+    for s in scores {
+        append(
+            &dir.validation_log(),
+            &format!(
+                "{step},{},{},{:.4},{:.4},{:.4},{:.3}\n",
+                s.set, s.skeletons, s.cd_j2j, s.cd_j2j_median, s.exact, s.joint_count_error
+            ),
+        )?;
+        progress.message(&format!(
+            "step {step}: {} CD-J2J {:.3}% (median {:.3}%), exact {:.0}%",
+            s.set,
+            s.cd_j2j,
+            s.cd_j2j_median,
+            100.0 * s.exact
+        ));
+    }
+    write_plot(dir)
 }
 
 /// One optimisation step on a batch split into `shards`: returns the updated model, the mean
@@ -310,8 +346,8 @@ pub fn validate(
     sets.iter()
         .filter(|s| !s.skeletons.is_empty())
         .map(|set| {
-            // Per skeleton: (CD-J2J, exact, |joint count error|); chunks decode on all cores.
-            let scored: Vec<(f64, bool, usize)> = set
+            // Chunks decode on all cores.
+            let scored: Vec<Reconstruction> = set
                 .skeletons
                 .par_chunks(16)
                 .flat_map_iter(|chunk| {
@@ -323,7 +359,6 @@ pub fn validate(
                         .zip(examples)
                         .zip(tokens)
                         .map(|((skeleton, example), tokens)| {
-                            let exact = tokens == example.tokens;
                             // Nothing decoded: score it as the root alone would.
                             let decoded =
                                 detokenize(&tokens, config.vocab(), config.quantizer(), Strictness::Repair)
@@ -333,15 +368,19 @@ pub fn validate(
                                         positions: vec![armo_core::Vec3::ZERO],
                                         parents: vec![None],
                                     });
-                            let cd = 100.0 * armo_eval::joint_chamfer(&decoded, skeleton, &eval_space);
-                            (cd, exact, decoded.len().abs_diff(skeleton.len()))
+                            Reconstruction {
+                                joints: skeleton.len(),
+                                decoded_joints: decoded.len(),
+                                cd_j2j: 100.0 * armo_eval::joint_chamfer(&decoded, skeleton, &eval_space),
+                                exact: tokens == example.tokens,
+                            }
                         })
                         .collect::<Vec<_>>()
                 })
                 .collect();
-            let cds: Vec<f64> = scored.iter().map(|s| s.0).collect();
-            let exact = scored.iter().filter(|s| s.1).count();
-            let count_error: usize = scored.iter().map(|s| s.2).sum();
+            let cds: Vec<f64> = scored.iter().map(|s| s.cd_j2j).collect();
+            let exact = scored.iter().filter(|s| s.exact).count();
+            let count_error: usize = scored.iter().map(|s| s.joints.abs_diff(s.decoded_joints)).sum();
             let n = set.skeletons.len();
             let mut sorted = cds.clone();
             sorted.sort_by(f64::total_cmp);
@@ -352,6 +391,7 @@ pub fn validate(
                 cd_j2j_median: sorted[n / 2],
                 exact: exact as f64 / n as f64,
                 joint_count_error: count_error as f64 / n as f64,
+                per_skeleton: scored,
             }
         })
         .collect()

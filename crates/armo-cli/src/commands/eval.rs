@@ -27,8 +27,9 @@ use rand::SeedableRng;
 #[derive(clap::Args)]
 pub struct Args {
     /// Ground truth: a folder with manifest.csv (categories from it) or any folder of rigged files.
-    #[arg(long)]
-    gt: PathBuf,
+    /// Required except with --arae (then its test split adds real skeletons).
+    #[arg(long, required_unless_present = "arae")]
+    gt: Option<PathBuf>,
     /// Folder of predicted rigs, named like the GT files (any supported format) or ID_rig.txt.
     #[arg(long, conflicts_with = "method")]
     pred: Option<PathBuf>,
@@ -67,7 +68,8 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(run) = &args.arae {
         return eval_arae(&args, run);
     }
-    let gt = GroundTruth::open(&args.gt, args.split.as_deref())?;
+    let Some(gt) = &args.gt else { bail!("--gt is required") };
+    let gt = GroundTruth::open(gt, args.split.as_deref())?;
     let skeleton = args.method.as_deref().map(skeleton_method).transpose()?;
     let skinning =
         args.skin_method.as_deref().map(|m| skinning_method(m, &args.gvb.options())).transpose()?;
@@ -105,7 +107,10 @@ pub fn run(args: Args) -> Result<()> {
 /// Reconstruction of held-out skeletons by a trained ArAE (see `--arae`).
 fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
     let (run, model, weights) = load_run(run_dir)?;
-    let (_, test) = super::train::load_real(&args.gt)?;
+    let test = match &args.gt {
+        Some(gt) => super::train::load_real(gt)?.1,
+        None => Vec::new(),
+    };
     let mut rng = rand::rngs::StdRng::seed_from_u64(0);
     let mut real = Vec::new();
     for m in &test {
