@@ -110,6 +110,25 @@ impl TrainingData {
     }
 }
 
+/// The held-out skeletons of `models` in model space: each at rest, then in `poses` random poses
+/// ([`real_skeleton`] with `pose_degrees`, drawn from a fixed seed); those over `max_joints` are
+/// left out. Training validation (rest only) and `armo eval --arae` measure the same set.
+pub fn held_out_real(
+    models: &[RealModel],
+    poses: usize,
+    pose_degrees: f32,
+    max_joints: usize,
+) -> Vec<Skeleton> {
+    let mut rng = StdRng::seed_from_u64(0);
+    let mut out = Vec::new();
+    for m in models {
+        let poses = std::iter::once(None).chain((0..poses).map(|_| Some(pose_degrees)));
+        out.extend(poses.filter_map(|pose| real_skeleton(&m.model, pose, &mut rng)));
+    }
+    out.retain(|s| s.len() <= max_joints);
+    out
+}
+
 /// The skeleton of a real model in model space, posed by random joint rotations (each axis-angle
 /// component uniform in ±limit) when `pose` is given; the mesh is deformed by its own weights
 /// and model space is fitted to the posed mesh.

@@ -70,7 +70,7 @@ pub fn run(args: Args) -> Result<()> {
                 "--joints must be in 1..={}",
                 run.model.max_joints
             );
-            let shards = shards.unwrap_or(run.train.parallel_shards).clamp(1, batch.max(1));
+            let shards = shards.unwrap_or(run.train.parallel_shards);
             let r = armo_model::bench::run(&run.model, batch.max(1), joints, steps.max(1), shards);
             println!(
                 "ArAE {} ({} parameters), batch {} × {} joints = {} tokens/step in {} shards, {} threads:\n  \

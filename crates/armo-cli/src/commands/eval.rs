@@ -2,11 +2,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use armo_model::data::{TrainingData, real_skeleton};
+use armo_model::data::{TrainingData, held_out_real};
 use armo_model::train::{ORDERING, load_run};
 use armo_model::{ValidationSet, validate};
 use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
-use rand::SeedableRng;
 
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
 ///
@@ -111,13 +110,7 @@ fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
         Some(gt) => super::train::load_real(gt)?.1,
         None => Vec::new(),
     };
-    let mut rng = rand::rngs::StdRng::seed_from_u64(0);
-    let mut real = Vec::new();
-    for m in &test {
-        let poses = std::iter::once(None).chain((0..args.poses).map(|_| Some(run.data.pose_max_degrees)));
-        real.extend(poses.filter_map(|pose| real_skeleton(&m.model, pose, &mut rng)));
-    }
-    real.retain(|s| s.len() <= run.model.max_joints);
+    let real = held_out_real(&test, args.poses, run.data.pose_max_degrees, run.model.max_joints);
     let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let sets = [
         ValidationSet { name: "generated".into(), skeletons: data.generated_validation(args.generated) },

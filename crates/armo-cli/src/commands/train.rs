@@ -2,11 +2,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use armo_io::manifest::Manifest;
-use armo_model::data::{RealModel, TrainingData, real_skeleton};
+use armo_model::data::{RealModel, TrainingData, held_out_real};
 use armo_model::train::{ORDERING, Progress};
 use armo_model::{RunConfig, ValidationSet};
 use indicatif::ProgressBar;
-use rand::SeedableRng;
 
 /// Train armo's networks.
 #[derive(clap::Args)]
@@ -71,12 +70,7 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
         None => (Vec::new(), Vec::new()),
     };
     eprintln!("real models: {} train, {} held out", train.len(), test.len());
-    let mut rng = rand::rngs::StdRng::seed_from_u64(0);
-    let real_validation: Vec<_> = test
-        .iter()
-        .filter_map(|m| real_skeleton(&m.model, None, &mut rng))
-        .filter(|s| s.len() <= run.model.max_joints)
-        .collect();
+    let real_validation = held_out_real(&test, 0, run.data.pose_max_degrees, run.model.max_joints);
     let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, train);
     let validation = vec![
         ValidationSet {
