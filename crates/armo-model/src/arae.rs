@@ -35,6 +35,7 @@ pub struct ArAe {
     norm_out: LayerNorm,
     head: Linear,
     heads: usize,
+    frequency_bands: usize,
 }
 
 /// The features of one joint pair: for each of the 6 coordinates, x and sin/cos(2^k·π·x).
@@ -82,6 +83,7 @@ impl ArAe {
             norm_out: LayerNormConfig::new(d).init(device),
             head: LinearConfig::new(d, vocab).init(device),
             heads: config.heads,
+            frequency_bands: config.frequency_bands,
         };
         // burn draws a parameter's initial value when it is first used; draw them all now, in
         // field order, so the weights depend on the seed alone and not on what touches them first.
@@ -187,6 +189,11 @@ impl ArAe {
         logits.reshape([b, v])
     }
 
+    /// Sin/cos bands of the joint features [`encode`](Self::encode) expects.
+    pub fn frequency_bands(&self) -> usize {
+        self.frequency_bands
+    }
+
     /// Decoder positions available for tokens (BOS included).
     pub fn max_positions(&self) -> usize {
         self.position_embedding.weight.dims()[0]
@@ -204,5 +211,14 @@ pub struct DecoderCache {
 impl DecoderCache {
     pub fn positions_used(&self) -> usize {
         self.next_position
+    }
+
+    /// Row r of the cache becomes old row `rows[r]` (beam search keeps the best extensions).
+    pub fn reorder(&mut self, rows: Tensor<1, Int>) {
+        for layer in &mut self.layers {
+            if let Some((k, v)) = layer.take() {
+                *layer = Some((k.select(0, rows.clone()), v.select(0, rows.clone())));
+            }
+        }
     }
 }

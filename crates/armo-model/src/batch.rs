@@ -18,7 +18,11 @@ impl Example {
     /// From a skeleton in model space (a forest is joined into one tree first).
     pub fn new(skeleton: &Skeleton, ordering: Ordering, q: Quantizer) -> Self {
         let single = if skeleton.roots().len() > 1 { skeleton.with_single_root() } else { skeleton.clone() };
-        let tokens = tokenize(&single, ordering, q);
+        Self::from_tokens(tokenize(&single, ordering, q), q)
+    }
+
+    /// From a token sequence (whole pairs; a decoded one, to be encoded again).
+    pub fn from_tokens(tokens: Vec<u32>, q: Quantizer) -> Self {
         let pairs =
             tokens.chunks_exact(TOKENS_PER_JOINT).map(|c| std::array::from_fn(|i| q.decode(c[i]))).collect();
         Self { tokens, pairs }

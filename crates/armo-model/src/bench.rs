@@ -11,7 +11,7 @@ use burn::tensor::Device;
 use crate::arae::ArAe;
 use crate::batch::{Batch, Example};
 use crate::config::ArAeConfig;
-use crate::decode::{DecodeOptions, Sampling, decode};
+use crate::decode::{DecodeOptions, decode};
 use crate::optim::{AdamW, AdamWSettings};
 use crate::train::{ORDERING, train_step};
 
@@ -89,12 +89,7 @@ pub fn run(
     let latent = inference.encode(one.features, one.padding);
     // Unconstrained greedy decoding of an untrained-for-this model may stop early; the grammar
     // with a fixed joint cap makes every run decode the same number of tokens.
-    let options = DecodeOptions {
-        sampling: Sampling::GREEDY,
-        min_joints: joints,
-        max_joints: joints,
-        constrained: true,
-    };
+    let options = DecodeOptions { min_joints: joints, ..DecodeOptions::greedy(joints) };
     let mut per_token = Vec::new();
     for _ in 0..3 {
         let start = Instant::now();

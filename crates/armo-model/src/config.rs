@@ -80,6 +80,18 @@ pub struct DataConfig {
     /// batches, so a batch pads less (1 = off; measured: 49% of a padded batch is real at 1).
     #[serde(default = "one")]
     pub length_grouping: u64,
+    /// Shape augmentation, after posing: each axis is shrunk by a random factor in
+    /// [1 − this, 1], then all by the same factor so the largest is 1 again (proportions change,
+    /// the skeleton stays inside model space). 0 = off.
+    #[serde(default)]
+    pub axis_shrink: f32,
+    /// Probability that an example is mirrored left–right (x → −x).
+    #[serde(default)]
+    pub mirror_probability: f64,
+    /// Standard deviation of Gaussian noise added to each joint, model-space units (a bin is
+    /// 2/256 ≈ 0.0078). 0 = off.
+    #[serde(default)]
+    pub joint_jitter: f32,
 }
 
 fn one() -> u64 {
@@ -112,6 +124,11 @@ pub struct TrainConfig {
     /// faster on 2 cores). Part of the run: the sums' rounding depends on it.
     #[serde(default = "one_shard")]
     pub parallel_shards: usize,
+    /// Start from the weights of this run folder (its final weights, else its checkpoint's;
+    /// the model configs must match) with a fresh optimizer: fine-tuning. Relative to the
+    /// working directory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_from: Option<String>,
 }
 
 fn one_shard() -> usize {

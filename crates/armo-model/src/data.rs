@@ -9,6 +9,7 @@ use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Ordering, Quantizer};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, Normal};
 
 use crate::batch::Example;
 use crate::config::DataConfig;
@@ -88,10 +89,36 @@ impl TrainingData {
                 synth_skeleton(category, synth_seed, &self.synth, pose.then_some(self.pose_limit()), &mut rng)
             };
             if let Some(s) = skeleton.filter(|s| !s.is_empty() && s.len() <= self.config.max_joints) {
+                let s = self.augment_shape(s, &mut rng);
                 out.push(Example::new(&s, self.ordering, self.quantizer));
             }
         }
         out
+    }
+
+    /// The shape augmentations of the config (proportions, mirror, jitter), in model space. Draws
+    /// nothing for those that are off, so runs without them see the batches they always did.
+    fn augment_shape(&self, mut skeleton: Skeleton, rng: &mut StdRng) -> Skeleton {
+        let c = &self.config;
+        let mut scale = armo_core::Vec3::ONE;
+        if c.axis_shrink > 0.0 {
+            let shrink = c.axis_shrink.min(0.9);
+            scale = armo_core::Vec3::from_array(std::array::from_fn(|_| 1.0 - rng.random_range(0.0..shrink)));
+            scale /= scale.max_element();
+        }
+        if c.mirror_probability > 0.0 && rng.random_bool(c.mirror_probability) {
+            scale.x = -scale.x;
+        }
+        let jitter = Normal::new(0.0, c.joint_jitter).ok().filter(|_| c.joint_jitter > 0.0);
+        for p in &mut skeleton.positions {
+            *p *= scale;
+            if let Some(jitter) = &jitter {
+                let noise: [f32; 3] = std::array::from_fn(|_| jitter.sample(rng));
+                *p = (*p + armo_core::Vec3::from_array(noise))
+                    .clamp(-armo_core::Vec3::ONE, armo_core::Vec3::ONE);
+            }
+        }
+        skeleton
     }
 
     fn pose_limit(&self) -> f32 {
@@ -175,4 +202,42 @@ pub fn synth_skeleton(
 
 fn in_space(skeleton: &Skeleton, space: Normalization) -> Skeleton {
     Skeleton { positions: space.apply_all(&skeleton.positions), ..skeleton.clone() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(axis_shrink: f32, mirror_probability: f64, joint_jitter: f32) -> TrainingData {
+        let config = DataConfig {
+            real_fraction: 0.0,
+            pose_probability: 0.0,
+            pose_max_degrees: 0.0,
+            max_joints: 64,
+            length_grouping: 1,
+            axis_shrink,
+            mirror_probability,
+            joint_jitter,
+        };
+        TrainingData::new(config, Quantizer::default(), Ordering::default(), Vec::new())
+    }
+
+    #[test]
+    fn shape_augmentation_keeps_the_tree_inside_model_space() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let rest = synth_skeleton(Category::Animal, 3, &SynthConfig::default(), None, &mut rng).unwrap();
+        let off = data(0.0, 0.0, 0.0).augment_shape(rest.clone(), &mut rng);
+        assert_eq!(off, rest, "all off: unchanged");
+        let on = data(0.4, 1.0, 0.01);
+        let mut moved = 0;
+        for _ in 0..20 {
+            let s = on.augment_shape(rest.clone(), &mut rng);
+            assert_eq!(s.parents, rest.parents);
+            assert!(s.positions.iter().all(|p| p.abs().max_element() <= 1.0));
+            let mirrored = s.positions.iter().zip(&rest.positions).filter(|(a, b)| a.x * b.x < 0.0).count();
+            assert!(mirrored > 0 || rest.positions.iter().all(|p| p.x.abs() < 0.02), "x is mirrored");
+            moved += s.positions.iter().zip(&rest.positions).filter(|(a, b)| a.distance(**b) > 1e-4).count();
+        }
+        assert!(moved > 0);
+    }
 }

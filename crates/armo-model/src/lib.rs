@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 pub use arae::ArAe;
 pub use batch::{Batch, Example};
 pub use config::{ArAeConfig, DataConfig, RunConfig, TrainConfig};
-pub use decode::{DecodeOptions, Grammar, Sampling, decode};
+pub use decode::{DecodeOptions, Grammar, Pick, Sampling, Search, decode};
 pub use train::{
     ValidationScore, ValidationSet, load_weights, reconstruct, save_weights, train, train_step, validate,
 };

@@ -21,7 +21,7 @@ use crate::arae::ArAe;
 use crate::batch::{Batch, Example};
 use crate::config::{RunConfig, TrainConfig};
 use crate::data::TrainingData;
-use crate::decode::{DecodeOptions, Sampling, decode};
+use crate::decode::{DecodeOptions, decode};
 use crate::optim::{AdamW, AdamWSettings};
 
 /// The token order every ArAE in armo is trained on.
@@ -105,6 +105,11 @@ pub struct TrainSummary {
     pub validation: Vec<ValidationScore>,
 }
 
+/// Weights file name, in a run folder and in its checkpoint.
+const WEIGHTS: &str = "model.safetensors";
+const OPTIMIZER: &str = "optimizer.safetensors";
+const STATE: &str = "state.json";
+
 /// The files of a run folder.
 pub struct RunDir {
     pub root: PathBuf,
@@ -120,8 +125,15 @@ impl RunDir {
     pub fn checkpoint(&self) -> PathBuf {
         self.root.join("checkpoint")
     }
+    /// The final weights, written when the run reaches its last step.
     pub fn weights(&self) -> PathBuf {
-        self.root.join("model.safetensors")
+        self.root.join(WEIGHTS)
+    }
+    /// The newest weights: the final ones, else the checkpoint's (an unfinished run).
+    pub fn latest_weights(&self) -> Result<PathBuf, ModelError> {
+        [self.weights(), self.checkpoint().join(WEIGHTS)].into_iter().find(|p| p.exists()).ok_or_else(|| {
+            ModelError::Checkpoint(format!("{}: no {WEIGHTS} or checkpoint/", self.root.display()))
+        })
     }
     pub fn log(&self) -> PathBuf {
         self.root.join("log.csv")
@@ -189,7 +201,12 @@ pub fn train(
             window = (Instant::now(), 0);
         }
         if step.is_multiple_of(tc.validate_every) || step == tc.steps {
-            validation_scores = validate(&model.valid(), &run.model, validation);
+            validation_scores = validate(
+                &model.valid(),
+                &run.model,
+                validation,
+                &DecodeOptions::greedy(run.model.max_joints),
+            );
             record_validation(&dir, step, &validation_scores, progress)?;
         }
         if step.is_multiple_of(tc.checkpoint_every) || step == last {
@@ -251,11 +268,22 @@ fn open_run(
             b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n",
         )?;
         device.seed(tc.seed);
-        Ok((
-            ArAe::new(&run.model, device),
-            AdamW::new(settings),
-            TrainState { step: 0, seconds: 0.0, tokens: 0 },
-        ))
+        let model = match &tc.init_from {
+            Some(from) => {
+                let from = RunDir::new(Path::new(from));
+                if RunConfig::load(&from.config())?.model != run.model {
+                    return Err(ModelError::Config(format!(
+                        "train.init_from {}: that run's model config differs from this one's",
+                        from.root.display()
+                    )));
+                }
+                let weights = from.latest_weights()?;
+                progress.message(&format!("starting from the weights of {}", weights.display()));
+                load_weights(&run.model, &weights, device)?
+            }
+            None => ArAe::new(&run.model, device),
+        };
+        Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
     }
 }
 
@@ -329,20 +357,15 @@ fn own_leaves(model: ArAe) -> ArAe {
     model.map(&mut Detach)
 }
 
-/// Greedy, grammar-constrained reconstruction of every validation skeleton.
+/// Reconstruction of every validation skeleton, decoded with `options`.
 pub fn validate(
     model: &ArAe,
     config: &crate::config::ArAeConfig,
     sets: &[ValidationSet],
+    options: &DecodeOptions,
 ) -> Vec<ValidationScore> {
     let device = Device::flex();
     let eval_space = Normalization { center: armo_core::Vec3::ZERO, scale: 0.5 };
-    let options = DecodeOptions {
-        sampling: Sampling::GREEDY,
-        min_joints: 1,
-        max_joints: config.max_joints,
-        constrained: true,
-    };
     sets.iter()
         .filter(|s| !s.skeletons.is_empty())
         .map(|set| {
@@ -353,7 +376,7 @@ pub fn validate(
                 .flat_map_iter(|chunk| {
                     let examples: Vec<Example> =
                         chunk.iter().map(|s| Example::new(s, ORDERING, config.quantizer())).collect();
-                    let tokens = reconstruct(model, config, &examples, &options, &device);
+                    let tokens = reconstruct(model, config, &examples, options, &device);
                     chunk
                         .iter()
                         .zip(examples)
@@ -423,12 +446,7 @@ pub fn save_weights(model: &ArAe, path: &Path) -> Result<(), ModelError> {
 pub fn load_run(root: &Path) -> Result<(RunConfig, ArAe, PathBuf), ModelError> {
     let dir = RunDir::new(root);
     let run = RunConfig::load(&dir.config())?;
-    let weights = [dir.weights(), dir.checkpoint().join("model.safetensors")]
-        .into_iter()
-        .find(|p| p.exists())
-        .ok_or_else(|| {
-            ModelError::Checkpoint(format!("{}: no model.safetensors or checkpoint/", root.display()))
-        })?;
+    let weights = dir.latest_weights()?;
     let model = load_weights(&run.model, &weights, &Device::flex())?;
     Ok((run, model, weights))
 }
@@ -468,10 +486,10 @@ fn save_checkpoint(
     let fresh = dir.root.join("checkpoint.new");
     let _ = std::fs::remove_dir_all(&fresh);
     std::fs::create_dir_all(&fresh).map_err(|e| ModelError::io(&fresh, e))?;
-    save_weights(&model.valid(), &fresh.join("model.safetensors"))?;
-    write_file(&fresh.join("optimizer.safetensors"), &optimizer.to_safetensors()?)?;
+    save_weights(&model.valid(), &fresh.join(WEIGHTS))?;
+    write_file(&fresh.join(OPTIMIZER), &optimizer.to_safetensors()?)?;
     write_file(
-        &fresh.join("state.json"),
+        &fresh.join(STATE),
         serde_json::to_string_pretty(state).expect("state serialises").as_bytes(),
     )?;
     let old = dir.root.join("checkpoint.old");
@@ -491,12 +509,12 @@ fn load_checkpoint(
     device: &Device,
 ) -> Result<(ArAe, AdamW, TrainState), ModelError> {
     let ckpt = dir.checkpoint();
-    let state_path = ckpt.join("state.json");
+    let state_path = ckpt.join(STATE);
     let text = std::fs::read_to_string(&state_path).map_err(|e| ModelError::io(&state_path, e))?;
     let state: TrainState = serde_json::from_str(&text)
         .map_err(|e| ModelError::Checkpoint(format!("{}: {e}", state_path.display())))?;
-    let model = load_weights(&run.model, &ckpt.join("model.safetensors"), device)?;
-    let opt_path = ckpt.join("optimizer.safetensors");
+    let model = load_weights(&run.model, &ckpt.join(WEIGHTS), device)?;
+    let opt_path = ckpt.join(OPTIMIZER);
     let bytes = std::fs::read(&opt_path).map_err(|e| ModelError::io(&opt_path, e))?;
     let optimizer = AdamW::from_safetensors(settings, &bytes, device)?;
     Ok((model, optimizer, state))

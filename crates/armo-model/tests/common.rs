@@ -29,6 +29,9 @@ pub fn tiny_run(steps: u64) -> RunConfig {
             max_joints: 16,
             // Steps 1–2, 3–4, 5–6 are drawn together; the resume test stops at 3, mid-group.
             length_grouping: 2,
+            axis_shrink: 0.3,
+            mirror_probability: 0.5,
+            joint_jitter: 0.005,
         },
         train: TrainConfig {
             seed: 7,
@@ -46,6 +49,7 @@ pub fn tiny_run(steps: u64) -> RunConfig {
             checkpoint_every: 3,
             validation_skeletons: 0,
             parallel_shards: 2,
+            init_from: None,
         },
     }
 }

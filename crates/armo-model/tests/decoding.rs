@@ -4,7 +4,7 @@
 
 mod common;
 
-use armo_model::decode::{DecodeOptions, Grammar, Sampling, decode};
+use armo_model::decode::{DecodeOptions, Grammar, Pick, Sampling, Search, beam_search, decode};
 use armo_model::train::ORDERING;
 use armo_model::{ArAe, Example};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
@@ -22,6 +22,7 @@ proptest! {
         let model = ArAe::new(&config, &device);
         let latent = Tensor::<3>::random([3, config.latent_tokens, config.latent_channels], Distribution::Normal(0.0, 3.0), &device);
         let options = DecodeOptions {
+            search: Search::Sample,
             sampling: Sampling { temperature: 1.0, top_k, top_p: 0.95, seed },
             min_joints: 1,
             max_joints: cap,
@@ -121,4 +122,57 @@ fn cached_decoding_matches_the_full_forward_pass() {
             assert!(worst < 1e-3, "position {i}, row {row}: logits differ by {worst}");
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+    /// Beam search is exact bookkeeping: each finished sequence is valid and its score is the
+    /// log-probability a full forward pass gives it (so the reordered cache is right), sequences
+    /// come most likely first, and a beam of one is greedy decoding.
+    #[test]
+    fn beam_search_scores_its_sequences_exactly(seed in 0u64..1_000_000, cap in 1usize..6) {
+        let config = common::tiny_model();
+        let device = Device::flex();
+        device.seed(seed);
+        let model = ArAe::new(&config, &device);
+        let vocab = config.vocab();
+        let latent = Tensor::<3>::random([2, config.latent_tokens, config.latent_channels], Distribution::Normal(0.0, 3.0), &device);
+        let greedy = DecodeOptions::greedy(cap);
+        let beams = beam_search(&model, latent.clone(), vocab, &greedy, 4);
+        for (i, hypotheses) in beams.iter().enumerate() {
+            prop_assert!(!hypotheses.is_empty() && hypotheses.len() <= 4);
+            prop_assert!(hypotheses.windows(2).all(|w| w[0].log_prob >= w[1].log_prob));
+            for h in hypotheses {
+                let d = detokenize(&h.tokens, vocab, config.quantizer(), Strictness::Reject);
+                prop_assert!(d.is_ok(), "{:?}", d);
+                prop_assert!(h.tokens.len() / TOKENS_PER_JOINT <= cap);
+                let expected = sequence_log_prob(&model, latent.clone().narrow(0, i, 1), &h.tokens, vocab);
+                prop_assert!((h.log_prob - expected).abs() < 1e-3 * expected.abs().max(1.0), "{} vs {expected}", h.log_prob);
+            }
+        }
+        let one = DecodeOptions { search: Search::Beam { width: 1, pick: Pick::Likelihood }, ..greedy };
+        prop_assert_eq!(decode(&model, latent.clone(), vocab, &one), decode(&model, latent, vocab, &greedy));
+    }
+}
+
+/// log p(tokens, EOS | latent) from one full forward pass.
+fn sequence_log_prob(model: &ArAe, latent: Tensor<3>, tokens: &[u32], vocab: armo_tokens::Vocab) -> f32 {
+    let inputs: Vec<i64> =
+        std::iter::once(vocab.bos()).chain(tokens.iter().copied()).map(i64::from).collect();
+    let t = inputs.len();
+    let device = latent.device();
+    let inputs =
+        Tensor::<2, burn::tensor::Int>::from_data(burn::tensor::TensorData::new(inputs, [1, t]), &device);
+    let logits: Vec<f32> = model.logits(latent, inputs).into_data().try_to_vec().unwrap();
+    let v = vocab.size() as usize;
+    let targets = tokens.iter().copied().chain([vocab.eos()]);
+    targets
+        .enumerate()
+        .map(|(i, target)| {
+            let row = &logits[i * v..(i + 1) * v];
+            let top = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let log_sum = row.iter().map(|l| (l - top).exp()).sum::<f32>().ln() + top;
+            row[target as usize] - log_sum
+        })
+        .sum()
 }

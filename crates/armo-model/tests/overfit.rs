@@ -6,7 +6,7 @@ mod common;
 use armo_core::{Skeleton, Vec3};
 use armo_model::optim::{AdamW, AdamWSettings};
 use armo_model::train::ORDERING;
-use armo_model::{ArAe, Batch, DecodeOptions, Example, Sampling, reconstruct, train_step};
+use armo_model::{ArAe, Batch, DecodeOptions, Example, Pick, Search, reconstruct, train_step};
 use burn::module::Module;
 use burn::tensor::Device;
 
@@ -54,13 +54,17 @@ fn tiny_model_memorises_four_skeletons() {
     }
     let first = first.unwrap();
     assert!(last < 0.05 && last < first / 50.0, "loss {first} → {last}");
-    let options = DecodeOptions {
-        sampling: Sampling::GREEDY,
-        min_joints: 1,
-        max_joints: config.max_joints,
-        constrained: true,
-    };
-    let decoded = reconstruct(&model.valid(), &config, &examples, &options, &Device::flex());
+    let options = DecodeOptions::greedy(config.max_joints);
+    let model = model.valid();
+    let decoded = reconstruct(&model, &config, &examples, &options, &Device::flex());
+    for (example, tokens) in examples.iter().zip(&decoded) {
+        assert_eq!(*tokens, example.tokens);
+    }
+    // A beam's candidates picked by re-encoding: the memorised sequence encodes back to its own
+    // latent, so it wins.
+    let search = Search::Beam { width: 3, pick: Pick::Reencoding };
+    let decoded =
+        reconstruct(&model, &config, &examples, &DecodeOptions { search, ..options }, &Device::flex());
     for (example, tokens) in examples.iter().zip(&decoded) {
         assert_eq!(*tokens, example.tokens);
     }

@@ -4,7 +4,7 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use armo_model::data::{TrainingData, held_out_real};
 use armo_model::train::{ORDERING, load_run};
-use armo_model::{ValidationSet, validate};
+use armo_model::{DecodeOptions, Pick, Search, ValidationSet, validate};
 use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
 
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
@@ -15,12 +15,13 @@ use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning
 /// skinning figures (L1, influence precision/recall, deformation error).
 ///
 /// --arae RUN instead measures a trained skeleton auto-encoder: held-out skeletons (the GT's test
-/// split, plus generated ones) are encoded, decoded greedily with the grammar, and scored by
-/// CD-J2J against the input.
+/// split, plus generated ones) are encoded, decoded with the grammar (greedily, or by beam search
+/// with --beam), and scored by CD-J2J against the input.
 ///
 /// Examples:
 ///   armo eval --gt ../shared/data/rigged --method geometric
 ///   armo eval --gt ../shared/data/rigged --arae models/arae-long --generated 512 --poses 4
+///   armo eval --gt ../shared/data/rigged --arae models/arae-long --beam 8 --pick reencoding
 ///   armo eval --gt ../shared/data/rigged --skin-method gvb
 ///   armo eval --gt dataset/ --pred predictions/ --split test --json results.json
 #[derive(clap::Args)]
@@ -61,6 +62,19 @@ pub struct Args {
     /// rotations up to the run's data.pose_max_degrees, as in training).
     #[arg(long, default_value_t = 0, requires = "arae")]
     poses: usize,
+    /// With --arae: beam search keeping this many sequences (1 = greedy).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64), requires = "arae")]
+    beam: u16,
+    /// With --beam: which finished sequence is the answer — the most likely, or the one whose
+    /// re-encoding is nearest the latent.
+    #[arg(long, value_enum, default_value_t = PickArg::Reencoding)]
+    pick: PickArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PickArg {
+    Likelihood,
+    Reencoding,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -116,11 +130,23 @@ fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
         ValidationSet { name: "generated".into(), skeletons: data.generated_validation(args.generated) },
         ValidationSet { name: format!("real ({} test models)", test.len()), skeletons: real },
     ];
+    let greedy = DecodeOptions::greedy(run.model.max_joints);
+    let (options, decoding) = match (args.beam, args.pick) {
+        (1, _) => (greedy, "greedy".to_string()),
+        (width, pick) => {
+            let (pick, name) = match pick {
+                PickArg::Likelihood => (Pick::Likelihood, "most likely"),
+                PickArg::Reencoding => (Pick::Reencoding, "nearest re-encoding"),
+            };
+            let search = Search::Beam { width: width.into(), pick };
+            (DecodeOptions { search, ..greedy }, format!("beam search ({width}, {name} kept)"))
+        }
+    };
     let start = Instant::now();
-    let scores = validate(&model, &run.model, &sets);
+    let scores = validate(&model, &run.model, &sets, &options);
     let seconds = start.elapsed().as_secs_f64();
     println!(
-        "ArAE {} ({}), greedy constrained decoding, CD-J2J % in evaluation space:\n",
+        "ArAE {} ({}), {decoding} constrained decoding, CD-J2J % in evaluation space:\n",
         run_dir.display(),
         weights.display()
     );
@@ -140,7 +166,7 @@ fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
     }
     eprintln!("decoded in {seconds:.1} s");
     if let Some(path) = &args.json {
-        let json = serde_json::json!({ "weights": weights, "scores": scores, "seconds": seconds });
+        let json = serde_json::json!({ "weights": weights, "decoding": decoding, "scores": scores, "seconds": seconds });
         let text = serde_json::to_string_pretty(&json)?;
         armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }
