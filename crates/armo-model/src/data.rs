@@ -126,15 +126,24 @@ impl TrainingData {
     }
 
     /// Held-out generated skeletons, unposed, in model space: `count` of them, categories in turn.
-    pub fn generated_validation(&self, count: usize) -> Vec<Skeleton> {
+    pub fn generated_validation(&self, count: usize) -> Vec<HeldOut> {
         let mut rng = StdRng::seed_from_u64(0);
         (0..count)
             .filter_map(|i| {
                 let category = Category::ALL[i % Category::ALL.len()];
-                synth_skeleton(category, HELD_OUT_SEED + i as u64, &self.synth, None, &mut rng)
+                let seed = HELD_OUT_SEED + i as u64;
+                let skeleton = synth_skeleton(category, seed, &self.synth, None, &mut rng)?;
+                Some(HeldOut { label: format!("{} seed {seed}", category.as_str()), skeleton })
             })
             .collect()
     }
+}
+
+/// A held-out skeleton in model space, and what it is (a model id and pose, a generator seed).
+#[derive(Clone, Debug)]
+pub struct HeldOut {
+    pub label: String,
+    pub skeleton: Skeleton,
 }
 
 /// The held-out skeletons of `models` in model space: each at rest, then in `poses` random poses
@@ -145,14 +154,17 @@ pub fn held_out_real(
     poses: usize,
     pose_degrees: f32,
     max_joints: usize,
-) -> Vec<Skeleton> {
+) -> Vec<HeldOut> {
     let mut rng = StdRng::seed_from_u64(0);
     let mut out = Vec::new();
     for m in models {
-        let poses = std::iter::once(None).chain((0..poses).map(|_| Some(pose_degrees)));
-        out.extend(poses.filter_map(|pose| real_skeleton(&m.model, pose, &mut rng)));
+        for k in 0..=poses {
+            let pose = (k > 0).then_some(pose_degrees);
+            let label = if k == 0 { format!("{} rest", m.id) } else { format!("{} pose {k}", m.id) };
+            out.extend(real_skeleton(&m.model, pose, &mut rng).map(|skeleton| HeldOut { label, skeleton }));
+        }
     }
-    out.retain(|s| s.len() <= max_joints);
+    out.retain(|h| h.skeleton.len() <= max_joints);
     out
 }
 

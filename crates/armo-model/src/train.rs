@@ -20,7 +20,7 @@ use crate::ModelError;
 use crate::arae::ArAe;
 use crate::batch::{Batch, Example};
 use crate::config::{RunConfig, TrainConfig};
-use crate::data::TrainingData;
+use crate::data::{HeldOut, TrainingData};
 use crate::decode::{DecodeOptions, decode};
 use crate::optim::{AdamW, AdamWSettings};
 
@@ -50,7 +50,7 @@ struct TrainState {
 /// A named set of validation skeletons in model space.
 pub struct ValidationSet {
     pub name: String,
-    pub skeletons: Vec<Skeleton>,
+    pub skeletons: Vec<HeldOut>,
 }
 
 /// Scores of one validation pass over one set.
@@ -63,7 +63,7 @@ pub struct ValidationScore {
     pub cd_j2j_median: f64,
     /// Share of skeletons whose tokens came back exactly.
     pub exact: f64,
-    /// Mean |joints decoded − joints given|.
+    /// Mean |joints decoded − joints in the input's tokens|.
     pub joint_count_error: f64,
     /// Each skeleton of the set, in order.
     pub per_skeleton: Vec<Reconstruction>,
@@ -72,6 +72,8 @@ pub struct ValidationScore {
 /// How one skeleton came back through the auto-encoder.
 #[derive(Clone, Debug, Serialize)]
 pub struct Reconstruction {
+    pub label: String,
+    /// Joints of the skeleton as tokens (joints sharing a bin cell merged into one).
     pub joints: usize,
     pub decoded_joints: usize,
     /// Evaluation space ×100.
@@ -374,14 +376,17 @@ pub fn validate(
                 .skeletons
                 .par_chunks(16)
                 .flat_map_iter(|chunk| {
-                    let examples: Vec<Example> =
-                        chunk.iter().map(|s| Example::new(s, ORDERING, config.quantizer())).collect();
+                    let examples: Vec<Example> = chunk
+                        .iter()
+                        .map(|h| Example::new(&h.skeleton, ORDERING, config.quantizer()))
+                        .collect();
                     let tokens = reconstruct(model, config, &examples, options, &device);
                     chunk
                         .iter()
                         .zip(examples)
                         .zip(tokens)
-                        .map(|((skeleton, example), tokens)| {
+                        .map(|((held_out, example), tokens)| {
+                            let skeleton = &held_out.skeleton;
                             // Nothing decoded: score it as the root alone would.
                             let decoded =
                                 detokenize(&tokens, config.vocab(), config.quantizer(), Strictness::Repair)
@@ -392,7 +397,8 @@ pub fn validate(
                                         parents: vec![None],
                                     });
                             Reconstruction {
-                                joints: skeleton.len(),
+                                label: held_out.label.clone(),
+                                joints: example.joints(),
                                 decoded_joints: decoded.len(),
                                 cd_j2j: 100.0 * armo_eval::joint_chamfer(&decoded, skeleton, &eval_space),
                                 exact: tokens == example.tokens,

@@ -43,7 +43,6 @@ fn grammar_admits_generated_skeletons() {
     let config = common::tiny_model();
     let vocab = config.vocab();
     let q = config.quantizer();
-    let mut checked = 0;
     for (i, category) in Category::ALL.iter().cycle().take(40).enumerate() {
         let s = generate_skeleton(*category, i as u64, &SynthConfig::default()).skeleton;
         let space = armo_core::Normalization::fit_bounds(
@@ -53,11 +52,6 @@ fn grammar_admits_generated_skeletons() {
         );
         let s = armo_core::Skeleton { positions: space.apply_all(&s.positions), ..s };
         let example = Example::new(&s, ORDERING, q);
-        let mut joints: Vec<&[u32]> = example.tokens.chunks(TOKENS_PER_JOINT).map(|c| &c[3..]).collect();
-        joints.sort();
-        if joints.windows(2).any(|w| w[0] == w[1]) {
-            continue; // two joints in one bin: the grammar rightly refuses the repeat
-        }
         let mut grammar = Grammar::new(vocab, 100);
         for &t in &example.tokens {
             assert!(
@@ -68,9 +62,7 @@ fn grammar_admits_generated_skeletons() {
             grammar.push(t);
         }
         assert!(grammar.allows(vocab.eos()));
-        checked += 1;
     }
-    assert!(checked >= 30, "only {checked} skeletons without repeated bins");
 }
 
 #[test]

@@ -8,5 +8,7 @@ mod sequence;
 mod vocab;
 
 pub use quantize::Quantizer;
-pub use sequence::{DetokenizeError, Detokenized, Ordering, Strictness, detokenize, joint_order, tokenize};
+pub use sequence::{
+    DetokenizeError, Detokenized, Ordering, Strictness, detokenize, joint_order, merge_shared_cells, tokenize,
+};
 pub use vocab::{TOKENS_PER_JOINT, Vocab};

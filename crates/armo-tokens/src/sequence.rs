@@ -55,10 +55,35 @@ pub fn joint_order(skeleton: &Skeleton, ordering: Ordering, q: Quantizer) -> Vec
     order
 }
 
+/// `skeleton` with the joints that share a quantised cell merged into the first of them in
+/// depth-first order, their children re-pointed to it. The token language cannot tell such
+/// joints apart (the detokeniser drops a repeated joint), and SPEC §2 merges joints this close
+/// before any metric; real rigs have them (twist bones, several bones from one point).
+pub fn merge_shared_cells(skeleton: &Skeleton, q: Quantizer) -> Skeleton {
+    let cell = |j: usize| skeleton.positions[j].to_array().map(|x| q.encode(x));
+    let mut first_of: std::collections::HashMap<[u32; 3], usize> = Default::default();
+    // Old joint → index of the joint it became; parents come first in the order.
+    let mut kept = vec![usize::MAX; skeleton.len()];
+    let mut merged = Skeleton { names: Vec::new(), positions: Vec::new(), parents: Vec::new() };
+    for j in joint_order(skeleton, Ordering::DepthFirst, q) {
+        if let Some(&k) = first_of.get(&cell(j)) {
+            kept[j] = k;
+            continue;
+        }
+        kept[j] = merged.len();
+        first_of.insert(cell(j), merged.len());
+        merged.names.push(skeleton.names[j].clone());
+        merged.positions.push(skeleton.positions[j]);
+        merged.parents.push(skeleton.parents[j].map(|p| kept[p]));
+    }
+    merged
+}
+
 /// Coordinate tokens `[P1,J1,…,Pk,Jk]` of a single-rooted skeleton in model space (call
 /// [`Skeleton::with_single_root`] first for a forest; extra roots would be written as their own
-/// parents). No BOS/EOS: the model adds them.
+/// parents), after [`merge_shared_cells`]. No BOS/EOS: the model adds them.
 pub fn tokenize(skeleton: &Skeleton, ordering: Ordering, q: Quantizer) -> Vec<u32> {
+    let skeleton = &merge_shared_cells(skeleton, q);
     let mut tokens = Vec::with_capacity(skeleton.len() * TOKENS_PER_JOINT);
     for j in joint_order(skeleton, ordering, q) {
         let parent = skeleton.parents[j].map_or(skeleton.positions[j], |p| skeleton.positions[p]);

@@ -48,3 +48,42 @@ proptest! {
         }
     }
 }
+
+/// Skeletons whose joints often share a bin cell: points on a coarse grid.
+fn crowded_skeleton() -> impl Strategy<Value = Skeleton> {
+    (2usize..40).prop_flat_map(|n| {
+        (
+            prop::collection::vec(prop::array::uniform3(-3i32..3), n),
+            prop::collection::vec(any::<prop::sample::Index>(), n),
+        )
+            .prop_map(|(cells, parents)| Skeleton {
+                names: (0..cells.len()).map(|i| format!("j{i}")).collect(),
+                positions: cells
+                    .iter()
+                    .map(|c| Vec3::from_array(c.map(|x| x as f32 * 0.3 + 0.001)))
+                    .collect(),
+                parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
+            })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Joints sharing a cell become one joint: the sequence needs no repair, holds one joint per
+    /// occupied cell, and every original joint is within half a bin of a decoded one.
+    #[test]
+    fn shared_cells_merge_into_one_joint(s in crowded_skeleton(), which in 0..3usize) {
+        let ordering = [Ordering::DepthFirst, Ordering::BreadthFirst, Ordering::Spatial][which];
+        let q = Quantizer::default();
+        let cells: std::collections::HashSet<_> = s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect();
+        let tokens = tokenize(&s, ordering, q);
+        let back = detokenize(&tokens, Vocab::default(), q, Strictness::Reject).unwrap();
+        prop_assert_eq!(back.skeleton.len(), cells.len());
+        back.skeleton.validate().unwrap();
+        for p in &s.positions {
+            let nearest = back.skeleton.positions.iter().map(|b| (*b - *p).abs().max_element()).fold(f32::MAX, f32::min);
+            prop_assert!(nearest <= q.half_bin() + 1e-6);
+        }
+    }
+}
