@@ -29,10 +29,12 @@ enum Model {
 /// The run folder holds config.json, log.csv, validation.csv, loss.png (blue: loss; red/green:
 /// generated/real CD-J2J %), checkpoint/ (weights, optimizer, step) and, at the end,
 /// model.safetensors. Stop any time: --resume continues bit-identically from the checkpoint.
+/// To fine-tune, set train.init_from in the config to a run folder: its weights, a fresh optimizer.
 ///
 /// Examples:
 ///   armo train arae --config configs/arae-small.json --data ../shared/data/rigged --out runs/arae
 ///   armo train arae --config configs/arae-small.json --data ../shared/data/rigged --out runs/arae --resume
+///   armo train arae --config configs/arae-finetune.json --data ../shared/data/rigged --out runs/arae-ft
 #[derive(clap::Args)]
 struct ArAeArgs {
     /// Run config (JSON: model, data and train sections; see configs/).
