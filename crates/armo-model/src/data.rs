@@ -159,7 +159,7 @@ pub fn held_out_real(
     let mut out = Vec::new();
     for m in models {
         for k in 0..=poses {
-            let pose = (k > 0).then_some(pose_degrees);
+            let pose = (k > 0).then_some(pose_degrees.to_radians());
             let label = if k == 0 { format!("{} rest", m.id) } else { format!("{} pose {k}", m.id) };
             out.extend(real_skeleton(&m.model, pose, &mut rng).map(|skeleton| HeldOut { label, skeleton }));
         }
@@ -169,7 +169,7 @@ pub fn held_out_real(
 }
 
 /// The skeleton of a real model in model space, posed by random joint rotations (each axis-angle
-/// component uniform in ±limit) when `pose` is given; the mesh is deformed by its own weights
+/// component uniform in ±limit, radians) when `pose` is given; the mesh is deformed by its own weights
 /// and model space is fitted to the posed mesh.
 pub fn real_skeleton(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Option<Skeleton> {
     let rig = model.rig.as_ref()?;
@@ -251,5 +251,21 @@ mod tests {
             moved += s.positions.iter().zip(&rest.positions).filter(|(a, b)| a.distance(**b) > 1e-4).count();
         }
         assert!(moved > 0);
+    }
+
+    #[test]
+    fn held_out_poses_turn_joints_by_at_most_the_limit() {
+        let model = armo_testkit::rigged_tube(2.0, 9, 3);
+        let real = RealModel { id: "tube".into(), category: "other".into(), model };
+        let held = held_out_real(&[real], 8, 10.0, 64);
+        assert_eq!(held.len(), 9);
+        assert_eq!(held[0].label, "tube rest");
+        let bone = |s: &Skeleton| (s.positions[1] - s.positions[0]).normalize();
+        let rest = bone(&held[0].skeleton);
+        let turns: Vec<f32> =
+            held[1..].iter().map(|h| rest.angle_between(bone(&h.skeleton)).to_degrees()).collect();
+        // The first bone turns with the root alone: |axis-angle| ≤ 10°·√3.
+        assert!(turns.iter().all(|&t| t <= 10.0 * 3f32.sqrt() + 0.1), "{turns:?}");
+        assert!(turns.iter().any(|&t| t > 1.0), "{turns:?}");
     }
 }
