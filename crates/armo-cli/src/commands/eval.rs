@@ -20,11 +20,12 @@ use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning
 ///
 /// Examples:
 ///   armo eval --gt ../shared/data/rigged --method geometric
-///   armo eval --gt ../shared/data/rigged --arae models/arae-long --generated 512 --poses 4
-///   armo eval --gt ../shared/data/rigged --arae models/arae-long --beam 8 --pick reencoding
+///   armo eval --gt ../shared/data/rigged --arae checkpoints/arae-long --generated 512 --poses 4
+///   armo eval --gt ../shared/data/rigged --arae checkpoints/arae-long --beam 8 --pick reencoding
 ///   armo eval --gt ../shared/data/rigged --skin-method gvb
 ///   armo eval --gt dataset/ --pred predictions/ --split test --json results.json
 #[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
     /// Ground truth: a folder with manifest.csv (categories from it) or any folder of rigged files.
     /// Required except with --arae (then its test split adds real skeletons).

@@ -10,6 +10,7 @@ use armo_render::{RenderOptions, View, contact_sheet, render};
 ///   armo render dino_rigged.glb -o weights.png --weights joint3
 ///   armo render a.glb b.glb c.glb -o sheet.png --columns 3
 #[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
     /// Model file(s), any supported format.
     #[arg(required = true)]

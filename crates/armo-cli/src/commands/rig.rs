@@ -14,6 +14,7 @@ use rayon::prelude::*;
 ///   armo rig meshes/ -o rigged/            (every mesh in the folder)
 ///   armo rig dino.obj --skinning nearest-bone -o dino_rigid.glb
 #[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
     /// A mesh file, or a folder of mesh files.
     input: PathBuf,

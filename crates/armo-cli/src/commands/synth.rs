@@ -13,6 +13,7 @@ use rayon::prelude::*;
 ///   armo synth --category all --count 80 --seed 1 --out synth/
 ///   armo synth --category bird --count 10 --out birds/
 #[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
     /// One of complex_character, simple_character, animal, marine, bird, insect, plant, other,
     /// or all (categories take turns).

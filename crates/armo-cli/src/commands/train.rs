@@ -36,6 +36,7 @@ enum Model {
 ///   armo train arae --config configs/arae-small.json --data ../shared/data/rigged --out runs/arae --resume
 ///   armo train arae --config configs/arae-finetune.json --data ../shared/data/rigged --out runs/arae-ft
 #[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
 struct ArAeArgs {
     /// Run config (JSON: model, data and train sections; see configs/).
     #[arg(long)]
