@@ -2,7 +2,8 @@
 //! with GPUs): the skeleton auto-encoder ArAE of paper §4.2 ([`arae`]), the transformer pieces
 //! it is built from ([`nn`]), and the machinery every armo model trains with — batches and
 //! data with pose augmentation ([`batch`], [`data`]), AdamW with exact-resume checkpoints
-//! ([`optim`], [`train`]) and grammar-constrained decoding with a key/value cache ([`decode`]).
+//! ([`optim`], [`train`]) and grammar-constrained sampling or beam search with a key/value cache
+//! ([`decode`]).
 
 pub mod arae;
 pub mod batch;
