@@ -64,14 +64,14 @@ pub fn merge_shared_cells(skeleton: &Skeleton, q: Quantizer) -> Skeleton {
     let mut first_of: std::collections::HashMap<[u32; 3], usize> = Default::default();
     // Old joint → index of the joint it became; parents come first in the order.
     let mut kept = vec![usize::MAX; skeleton.len()];
-    let mut merged = Skeleton { names: Vec::new(), positions: Vec::new(), parents: Vec::new() };
+    let mut merged = Skeleton::default();
     for j in joint_order(skeleton, Ordering::DepthFirst, q) {
         if let Some(&k) = first_of.get(&cell(j)) {
             kept[j] = k;
             continue;
         }
         kept[j] = merged.len();
-        first_of.insert(cell(j), merged.len());
+        first_of.insert(cell(j), kept[j]);
         merged.names.push(skeleton.names[j].clone());
         merged.positions.push(skeleton.positions[j]);
         merged.parents.push(skeleton.parents[j].map(|p| kept[p]));

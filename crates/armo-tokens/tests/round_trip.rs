@@ -4,24 +4,29 @@ use armo_core::{Skeleton, Vec3};
 use armo_tokens::{Ordering, Quantizer, Strictness, Vocab, detokenize, joint_order, tokenize};
 use proptest::prelude::*;
 
+/// A tree on `positions`: joint j > 0 hangs from an earlier joint picked by `parents[j]`.
+fn tree(positions: Vec<Vec3>, parents: &[prop::sample::Index]) -> Skeleton {
+    Skeleton {
+        names: (0..positions.len()).map(|i| format!("j{i}")).collect(),
+        parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
+        positions,
+    }
+}
+
+/// The bin cells the joints of `s` fall in.
+fn occupied_cells(s: &Skeleton, q: Quantizer) -> std::collections::HashSet<[u32; 3]> {
+    s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect()
+}
+
 fn arb_skeleton() -> impl Strategy<Value = Skeleton> {
     (2usize..60).prop_flat_map(|n| {
         (
             prop::collection::vec(prop::array::uniform3(-1.0f32..1.0), n),
             prop::collection::vec(any::<prop::sample::Index>(), n),
         )
-            .prop_map(|(points, parents)| Skeleton {
-                names: (0..points.len()).map(|i| format!("j{i}")).collect(),
-                positions: points.iter().map(|p| Vec3::from_array(*p)).collect(),
-                parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
-            })
+            .prop_map(|(points, parents)| tree(points.into_iter().map(Vec3::from_array).collect(), &parents))
             // Two joints in one bin cell cannot be told apart by any tokenisation.
-            .prop_filter("distinct bins", |s| {
-                let q = Quantizer::default();
-                let cells: std::collections::HashSet<_> =
-                    s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect();
-                cells.len() == s.len()
-            })
+            .prop_filter("distinct bins", |s| occupied_cells(s, Quantizer::default()).len() == s.len())
     })
 }
 
@@ -56,13 +61,9 @@ fn crowded_skeleton() -> impl Strategy<Value = Skeleton> {
             prop::collection::vec(prop::array::uniform3(-3i32..3), n),
             prop::collection::vec(any::<prop::sample::Index>(), n),
         )
-            .prop_map(|(cells, parents)| Skeleton {
-                names: (0..cells.len()).map(|i| format!("j{i}")).collect(),
-                positions: cells
-                    .iter()
-                    .map(|c| Vec3::from_array(c.map(|x| x as f32 * 0.3 + 0.001)))
-                    .collect(),
-                parents: parents.iter().enumerate().map(|(j, ix)| (j > 0).then(|| ix.index(j))).collect(),
+            .prop_map(|(cells, parents)| {
+                let positions = cells.iter().map(|c| Vec3::from_array(c.map(|x| x as f32 * 0.3 + 0.001)));
+                tree(positions.collect(), &parents)
             })
     })
 }
@@ -76,7 +77,7 @@ proptest! {
     fn shared_cells_merge_into_one_joint(s in crowded_skeleton(), which in 0..3usize) {
         let ordering = [Ordering::DepthFirst, Ordering::BreadthFirst, Ordering::Spatial][which];
         let q = Quantizer::default();
-        let cells: std::collections::HashSet<_> = s.positions.iter().map(|p| p.to_array().map(|x| q.encode(x))).collect();
+        let cells = occupied_cells(&s, q);
         let tokens = tokenize(&s, ordering, q);
         let back = detokenize(&tokens, Vocab::default(), q, Strictness::Reject).unwrap();
         prop_assert_eq!(back.skeleton.len(), cells.len());
