@@ -17,6 +17,15 @@ struct Cli {
     /// Print more (-v: progress details, -vv: debug).
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
+    /// Refuse input meshes with more vertices than this (all parts and instances together).
+    #[arg(long, global = true, default_value_t = armo_io::Limits::DEFAULT.max_vertices, value_name = "N")]
+    max_vertices: usize,
+    /// Refuse input meshes with more triangles than this.
+    #[arg(long, global = true, default_value_t = armo_io::Limits::DEFAULT.max_triangles, value_name = "N")]
+    max_triangles: usize,
+    /// Refuse to read any file (a model or a buffer it names) larger than this many MiB.
+    #[arg(long, global = true, default_value_t = armo_io::Limits::DEFAULT.max_file_bytes >> 20, value_name = "MIB")]
+    max_file_mb: u64,
     #[command(subcommand)]
     command: Command,
 }
@@ -69,6 +78,12 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .without_time()
         .init();
+    armo_io::Limits {
+        max_file_bytes: cli.max_file_mb.saturating_mul(1 << 20),
+        max_vertices: cli.max_vertices,
+        max_triangles: cli.max_triangles,
+    }
+    .install();
     let result = match cli.command {
         Command::Rig(args) => commands::rig::run(args),
         Command::Skin(args) => commands::skin::run(args),
@@ -84,7 +99,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", commands::error_text(&e));
             ExitCode::FAILURE
         }
     }

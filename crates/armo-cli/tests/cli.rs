@@ -67,7 +67,10 @@ fn bad_input_fails_cleanly_without_touching_the_output() {
 
 #[test]
 fn every_command_has_help() {
-    for cmd in [vec!["--help"], vec!["inspect", "--help"], vec!["convert", "--help"]] {
+    let commands = ["rig", "skin", "eval", "synth", "render", "view", "inspect", "convert", "bench", "train"];
+    let mut all = vec![vec!["--help"]];
+    all.extend(commands.iter().map(|c| vec![*c, "--help"]));
+    for cmd in all {
         let out = armo(&cmd);
         assert!(out.status.success());
         assert!(text(&out.stdout).contains("Usage"), "{cmd:?}");
@@ -116,4 +119,78 @@ fn train_resume_and_evaluate_a_tiny_arae() {
     let missing = armo(&["eval", "--arae", dir.path().to_str().unwrap()]);
     assert!(!missing.status.success());
     assert!(text(&missing.stderr).contains("config.json"), "{}", text(&missing.stderr));
+}
+
+#[test]
+fn outputs_never_replace_the_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("dino.obj");
+    std::fs::copy(example("dino.obj"), &mesh).unwrap();
+    let original = std::fs::read(&mesh).unwrap();
+    let m = mesh.to_str().unwrap();
+    let rig_txt = dir.path().join("dino_rig.txt");
+    let skeleton = example("dino_rig.txt");
+    let cases: [Vec<&str>; 4] = [
+        vec!["rig", m, "-o", m],
+        // RigNet output writes dino.obj beside dino_rig.txt: the input itself.
+        vec!["rig", m, "-o", rig_txt.to_str().unwrap()],
+        vec!["skin", "--mesh", m, "--skeleton", skeleton.to_str().unwrap(), "-o", m],
+        vec!["convert", m, m],
+    ];
+    for args in cases {
+        let out = armo(&args);
+        assert!(!out.status.success(), "{args:?}");
+        let stderr = text(&out.stderr);
+        assert!(stderr.contains("would replace the input"), "{args:?}: {stderr}");
+    }
+    assert_eq!(std::fs::read(&mesh).unwrap(), original, "the input was changed");
+    assert!(!rig_txt.exists());
+}
+
+#[test]
+fn a_folder_batch_reports_hostile_files_and_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = dir.path().join("in");
+    std::fs::create_dir(&inputs).unwrap();
+    std::fs::copy(example("dino.obj"), inputs.join("dino.obj")).unwrap();
+    // A buffer outside the folder, and a mesh naming an accessor that does not exist.
+    std::fs::write(
+        inputs.join("escape.gltf"),
+        r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"../../../../etc/passwd"}]}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        inputs.join("tiny.gltf"),
+        r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#,
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let args =
+        ["rig", inputs.to_str().unwrap(), "-o", out_dir.to_str().unwrap(), "--skinning", "nearest-bone"];
+    let out = armo(&args);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("rigged 1 of 3 meshes"), "{stderr}");
+    assert!(stderr.contains("escape.gltf") && stderr.contains("tiny.gltf"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out_dir.join("dino.glb").is_file());
+}
+
+#[test]
+fn errors_say_each_thing_once_and_limits_can_be_raised() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    // A joint that lists itself as its parent's child makes an invalid skeleton.
+    let rig = dir.path().join("m.txt");
+    std::fs::write(&rig, "joints a 0 0 0\njoints b 0 1 0\nhier b a\nhier a b\n").unwrap();
+    let out = armo(&["inspect", rig.to_str().unwrap()]);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(stderr.matches("cycle").count(), 1, "{stderr}");
+
+    let obj = example("dino.obj");
+    let out = armo(&["inspect", obj.to_str().unwrap(), "--max-vertices", "100"]);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("limit of 100"), "{stderr}");
+    assert!(armo(&["inspect", obj.to_str().unwrap(), "--max-vertices", "5000"]).status.success());
 }

@@ -15,6 +15,8 @@ pub enum IoError {
     UnknownFormat { path: PathBuf, extension: String },
     #[error("{}: not a valid {format} file: {message}", path.display())]
     Parse { path: PathBuf, format: &'static str, message: String },
+    #[error("{}: cannot write {format}: {message}", path.display())]
+    Write { path: PathBuf, format: &'static str, message: String },
     #[error("{}: invalid model: {source}", path.display())]
     Invalid { path: PathBuf, source: ModelError },
     #[error("{}: {what} is not supported for {format}", path.display())]

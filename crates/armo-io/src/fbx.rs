@@ -10,6 +10,7 @@ use std::path::Path;
 
 use armo_core::{Influence, Mesh, Model, Rig, Skeleton, Skin, Vec3};
 
+use crate::limits::{Limits, read_regular_file};
 use crate::{Format, Imported, IoError};
 
 pub struct Fbx;
@@ -21,8 +22,8 @@ impl Format for Fbx {
     fn extensions(&self) -> &'static [&'static str] {
         &["fbx"]
     }
-    fn read(&self, path: &Path) -> Result<Imported, IoError> {
-        let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
+        let bytes = read_regular_file(path, limits.max_file_bytes)?;
         let opts = ufbx::LoadOpts {
             target_axes: ufbx::CoordinateAxes::right_handed_y_up(),
             target_unit_meters: 1.0,
@@ -32,8 +33,20 @@ impl Format for Fbx {
         };
         let scene = ufbx::load_memory(&bytes, opts)
             .map_err(|e| IoError::parse(path, "FBX", e.description.to_string()))?;
+        check_budget(&scene, limits).map_err(|m| IoError::parse(path, "FBX", m))?;
         Ok(build(&scene))
     }
+}
+
+/// Refuses a scene whose mesh instances would decode to more than `limits` allow (a mesh counts
+/// once per node that holds it), before anything is built.
+fn check_budget(scene: &ufbx::Scene, limits: &Limits) -> Result<(), String> {
+    let (mut vertices, mut triangles) = (0usize, 0usize);
+    for mesh in scene.nodes.iter().filter_map(|n| n.mesh.as_ref()) {
+        vertices = vertices.saturating_add(mesh.vertices.len());
+        triangles = triangles.saturating_add(mesh.num_triangles);
+    }
+    limits.check_mesh(vertices, triangles)
 }
 
 fn v3(v: ufbx::Vec3) -> Vec3 {

@@ -16,6 +16,8 @@ use glam::Mat4;
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 
+use crate::limits::{Limits, read_regular_file};
+use crate::resource::read_uri;
 use crate::{Format, Imported, IoError};
 
 pub struct Gltf;
@@ -29,10 +31,13 @@ impl Format for Gltf {
         &["glb", "gltf"]
     }
 
-    fn read(&self, path: &Path) -> Result<Imported, IoError> {
-        let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        gltf_from_bytes(&bytes, Some(base)).map_err(|m| IoError::parse(path, "glTF", m))
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
+        let bytes = read_regular_file(path, limits.max_file_bytes)?;
+        let base = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        gltf_from_bytes(&bytes, Some(base), limits).map_err(|m| IoError::parse(path, "glTF", m))
     }
 
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
@@ -45,22 +50,71 @@ impl Format for Gltf {
     }
 }
 
-/// Reads glTF or GLB from memory; external buffers are resolved against `base` (none: only
-/// embedded and GLB buffers load).
-pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>) -> Result<Imported, String> {
+/// Reads glTF or GLB from memory; external buffers are resolved inside the folder `base` (none:
+/// only embedded and GLB buffers load), as [`crate::resource`] allows.
+pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>, limits: &Limits) -> Result<Imported, String> {
     check_glb_header(bytes)?;
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
-    if base.is_none()
-        && gltf
-            .document
-            .buffers()
-            .any(|b| matches!(b.source(), gltf::buffer::Source::Uri(u) if !u.starts_with("data:")))
-    {
-        return Err("external buffers need a base folder".into());
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+    let json = document.into_json();
+    check_before_validation(&json)?;
+    let document = gltf::Document::from_json(json).map_err(|e| e.to_string())?;
+    let buffers = load_buffers(&document, blob, base, limits)?;
+    let buffers: Vec<&[u8]> = buffers.iter().map(Vec::as_slice).collect();
+    build(&document, &buffers, limits)
+}
+
+/// `gltf`'s validation itself indexes `accessors` with a primitive's POSITION index unchecked;
+/// check that index first.
+fn check_before_validation(json: &gltf_json::Root) -> Result<(), String> {
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &primitive.attributes {
+                if index.value() >= json.accessors.len() {
+                    let name = match semantic {
+                        gltf_json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf_json::validation::Checked::Invalid => "an attribute".into(),
+                    };
+                    return Err(format!(
+                        "mesh {m} primitive {p}: {name} names accessor {}, but the file has {}",
+                        index.value(),
+                        json.accessors.len()
+                    ));
+                }
+            }
+        }
     }
-    let buffers = gltf::import_buffers(&gltf.document, base, gltf.blob.clone()).map_err(|e| e.to_string())?;
-    let buffers: Vec<&[u8]> = buffers.iter().map(|b| b.0.as_slice()).collect();
-    build(&gltf.document, &buffers)
+    Ok(())
+}
+
+/// Every buffer's bytes: the GLB blob, an embedded `data:` URI or a file inside `base`.
+fn load_buffers(
+    document: &gltf::Document,
+    mut blob: Option<Vec<u8>>,
+    base: Option<&Path>,
+    limits: &Limits,
+) -> Result<Vec<Vec<u8>>, String> {
+    let mut out = Vec::new();
+    for buffer in document.buffers() {
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => blob
+                .take()
+                .ok_or_else(|| format!("buffer {} names the GLB blob, which is missing", buffer.index()))?,
+            gltf::buffer::Source::Uri(uri) => {
+                read_uri(uri, base, limits).map_err(|e| format!("buffer {}: {e}", buffer.index()))?
+            }
+        };
+        if data.len() < buffer.length() {
+            return Err(format!(
+                "buffer {} declares {} bytes but holds {}",
+                buffer.index(),
+                buffer.length(),
+                data.len()
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
 }
 
 /// `gltf` subtracts the header size from the declared length without checking it; reject such
@@ -91,11 +145,15 @@ struct SkinInfo {
     reference: Mat4,
 }
 
-fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
+fn build(doc: &gltf::Document, buffers: &[&[u8]], limits: &Limits) -> Result<Imported, String> {
     let mut warnings = Vec::new();
     let nodes: Vec<gltf::Node> = doc.nodes().collect();
     let parent = node_parents(&nodes)?;
-    let world = world_matrices(&nodes, &parent);
+    let order = parents_first(&parent)?;
+    let world = world_matrices(&nodes, &parent, &order);
+    let depth = node_depths(&parent, &order);
+    let scene = scene_nodes(doc, &nodes, &parent);
+    check_budget(&scene, limits)?;
 
     // Skeleton: the union of all skins' joints, in order of first appearance.
     let mut joint_of_node: HashMap<usize, usize> = HashMap::new();
@@ -134,9 +192,7 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
         }
         let skinning: Vec<Mat4> = skin.joints().zip(&ibms).map(|(j, ibm)| world[j.index()] * *ibm).collect();
         // The top joint: the one with the fewest node ancestors.
-        let top = (0..joints.len())
-            .min_by_key(|&k| ancestors(&parent, joint_nodes[joints[k]]).count())
-            .unwrap_or(0);
+        let top = (0..joints.len()).min_by_key(|&k| depth[joint_nodes[joints[k]]]).unwrap_or(0);
         let reference = skinning.get(top).copied().unwrap_or(Mat4::IDENTITY);
         let in_bind_pose = skinning.iter().all(|s| same_matrix(s, &reference));
         if !in_bind_pose {
@@ -154,6 +210,11 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
         skins.push(SkinInfo { joints, skinning, in_bind_pose, reference });
     }
 
+    // The nearest ancestor of each node that is a joint, parents before children.
+    let mut joint_above: Vec<Option<usize>> = vec![None; nodes.len()];
+    for &n in &order {
+        joint_above[n] = parent[n].and_then(|p| joint_of_node.get(&p).copied().or(joint_above[p]));
+    }
     let skeleton = Skeleton {
         names: joint_nodes
             .iter()
@@ -161,14 +222,11 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]]) -> Result<Imported, String> {
             .map(|(j, &n)| nodes[n].name().map_or_else(|| format!("joint{j}"), str::to_owned))
             .collect(),
         positions: bind.iter().map(|m| m.unwrap_or(Mat4::IDENTITY).w_axis.truncate()).collect(),
-        parents: joint_nodes
-            .iter()
-            .map(|&n| ancestors(&parent, n).find_map(|a| joint_of_node.get(&a).copied()))
-            .collect(),
+        parents: joint_nodes.iter().map(|&n| joint_above[n]).collect(),
     };
 
     let mut builder = MeshBuilder::default();
-    for node in scene_nodes(doc, &nodes, &parent) {
+    for node in scene {
         let Some(mesh) = node.mesh() else { continue };
         let skin = node.skin().map(|s| &skins[s.index()]);
         for primitive in mesh.primitives() {
@@ -348,39 +406,83 @@ fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
             }
         }
     }
-    for start in 0..nodes.len() {
-        if ancestors(&parent, start).take(nodes.len() + 1).count() > nodes.len() {
-            return Err(format!("node {start} is its own ancestor: the node hierarchy has a cycle"));
-        }
-    }
     Ok(parent)
 }
 
-fn ancestors(parent: &[Option<usize>], node: usize) -> impl Iterator<Item = usize> + '_ {
-    std::iter::successors(parent[node], |&n| parent[n])
-}
-
-/// World matrices of all nodes; requires an acyclic `parent`.
-fn world_matrices(nodes: &[gltf::Node], parent: &[Option<usize>]) -> Vec<Mat4> {
-    let local: Vec<Mat4> = nodes.iter().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
-    let mut world: Vec<Option<Mat4>> = vec![None; nodes.len()];
-    for start in 0..nodes.len() {
-        // Climb to the nearest computed ancestor, then come back down.
-        let mut chain = vec![start];
-        while let Some(p) = parent[*chain.last().expect("non-empty")] {
-            if world[p].is_some() {
-                break;
+/// All nodes, each after its parent; an error if the hierarchy has a cycle. Linear in the
+/// number of nodes however deep the hierarchy (a 100,000-node chain is a legal file).
+fn parents_first(parent: &[Option<usize>]) -> Result<Vec<usize>, String> {
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mark {
+        New,
+        OnPath,
+        Done,
+    }
+    let mut mark = vec![Mark::New; parent.len()];
+    let mut order = Vec::with_capacity(parent.len());
+    let mut path = Vec::new();
+    for start in 0..parent.len() {
+        // Climb until a node already placed (or a root), then place the path top-down.
+        let mut node = Some(start);
+        while let Some(n) = node {
+            match mark[n] {
+                Mark::Done => break,
+                Mark::OnPath => {
+                    return Err(format!("node {n} is its own ancestor: the node hierarchy has a cycle"));
+                }
+                Mark::New => {
+                    mark[n] = Mark::OnPath;
+                    path.push(n);
+                    node = parent[n];
+                }
             }
-            chain.push(p);
         }
-        for &n in chain.iter().rev() {
-            if world[n].is_none() {
-                let up = parent[n].and_then(|p| world[p]).unwrap_or(Mat4::IDENTITY);
-                world[n] = Some(up * local[n]);
-            }
+        for n in path.drain(..).rev() {
+            mark[n] = Mark::Done;
+            order.push(n);
         }
     }
-    world.into_iter().map(|m| m.unwrap_or(Mat4::IDENTITY)).collect()
+    Ok(order)
+}
+
+/// World matrices of all nodes; `order` lists parents before children.
+fn world_matrices(nodes: &[gltf::Node], parent: &[Option<usize>], order: &[usize]) -> Vec<Mat4> {
+    let mut world = vec![Mat4::IDENTITY; nodes.len()];
+    for &n in order {
+        let local = Mat4::from_cols_array_2d(&nodes[n].transform().matrix());
+        world[n] = parent[n].map_or(local, |p| world[p] * local);
+    }
+    world
+}
+
+/// Number of ancestors of each node; `order` lists parents before children.
+fn node_depths(parent: &[Option<usize>], order: &[usize]) -> Vec<usize> {
+    let mut depth = vec![0; parent.len()];
+    for &n in order {
+        depth[n] = parent[n].map_or(0, |p| depth[p] + 1);
+    }
+    depth
+}
+
+/// Counts the vertices and triangles the scene would decode to (a mesh counts once per node
+/// that instances it) and refuses the file before anything is allocated if they exceed
+/// `limits`: a small file can instance one big mesh thousands of times.
+fn check_budget(scene: &[gltf::Node], limits: &Limits) -> Result<(), String> {
+    let (mut vertices, mut triangles) = (0usize, 0usize);
+    for mesh in scene.iter().filter_map(|n| n.mesh()) {
+        for primitive in mesh.primitives() {
+            let count = primitive.get(&gltf::Semantic::Positions).map_or(0, |a| a.count());
+            let corners = primitive.indices().map_or(count, |a| a.count());
+            let made = match primitive.mode() {
+                Mode::Triangles => corners / 3,
+                Mode::TriangleStrip | Mode::TriangleFan => corners.saturating_sub(2),
+                _ => 0,
+            };
+            vertices = vertices.saturating_add(count);
+            triangles = triangles.saturating_add(made);
+        }
+    }
+    limits.check_mesh(vertices, triangles)
 }
 
 /// Nodes of the default scene (or the first scene, or every root node), depth-first.
@@ -437,8 +539,19 @@ fn check_accessor(
         return Err(format!("buffer view {} runs past the end of its buffer", view.index()));
     }
     let elem = acc.size();
-    let stride = view.stride().unwrap_or(elem).max(elem);
-    if acc.count() > 0 {
+    let stride = view.stride().unwrap_or(elem);
+    if stride < elem {
+        return Err(format!(
+            "buffer view {} has a stride of {stride} bytes, less than accessor {}'s {elem}-byte elements",
+            view.index(),
+            acc.index()
+        ));
+    }
+    // glTF requires count ≥ 1, and the `gltf` reader computes `count - 1`.
+    if acc.count() == 0 {
+        return Err(format!("accessor {} has a count of 0", acc.index()));
+    }
+    {
         let end = (acc.count() - 1)
             .checked_mul(stride)
             .and_then(|x| x.checked_add(acc.offset()))

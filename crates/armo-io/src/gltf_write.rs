@@ -29,7 +29,11 @@ impl Default for GlbOptions {
 }
 
 pub(crate) fn write_glb(model: &Model, path: &Path) -> Result<(), IoError> {
-    let bytes = glb_bytes(model, &GlbOptions::default()).map_err(|m| IoError::parse(path, "GLB", m))?;
+    let bytes = glb_bytes(model, &GlbOptions::default()).map_err(|message| IoError::Write {
+        path: path.to_owned(),
+        format: "GLB",
+        message,
+    })?;
     write_atomic(path, |w| w.write_all(&bytes))
 }
 
@@ -101,6 +105,11 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
     };
 
     let (lo, hi) = mesh.bounds().ok_or("the mesh has no vertices")?;
+    // glTF has no empty index accessor (count ≥ 1), and a triangle primitive without indices
+    // would turn the vertices themselves into triangles.
+    if mesh.triangles.is_empty() {
+        return Err("the mesh has no triangles".into());
+    }
     let positions = b.accessor(
         &f32_bytes(mesh.positions.iter().flat_map(|p| p.to_array())),
         n,

@@ -1,7 +1,10 @@
 //! armo-io owns every file format armo reads or writes. Each format implements [`Format`];
 //! [`import`] picks one by extension, reads the file and validates the [`Model`] it yields, so
 //! callers get either a consistent model or an [`IoError`] that names the file and the problem.
-//! Writers go through [`write_atomic`]: a failed export never leaves a half-written file.
+//! Writers go through [`write_atomic`] (or [`write_atomic_all`] for a format of several files): a
+//! failed export never leaves a half-written file. Reading is hostile-input safe: a file can only
+//! make armo read resources in its own folder, decoded sizes stay under [`Limits`], and no input
+//! reaches a panic (a panic inside a third-party reader is caught and reported as an error).
 //!
 //! | format | read | write |
 //! |---|---|---|
@@ -15,19 +18,22 @@ mod error;
 mod fbx;
 mod gltf_read;
 mod gltf_write;
+mod limits;
 pub mod manifest;
 mod mesh_formats;
 mod names;
+mod resource;
 mod rignet;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use armo_core::Model;
 
-pub use atomic::write_atomic;
+pub use atomic::{Fill, write_atomic, write_atomic_all};
 pub use error::IoError;
 pub use gltf_read::gltf_from_bytes;
 pub use gltf_write::{GlbOptions, glb_bytes};
+pub use limits::Limits;
 pub use rignet::{RIGNET_SUFFIX, mesh_path_for, parse_rig, rig_text};
 
 /// A model as read from a file, with what the reader noticed but could repair.
@@ -43,11 +49,17 @@ pub trait Format: Sync {
     fn name(&self) -> &'static str;
     /// Lower-case file extensions without the dot.
     fn extensions(&self) -> &'static [&'static str];
-    fn read(&self, path: &Path) -> Result<Imported, IoError>;
+    /// Reads `path`, reading no file larger than `limits` allow and building no larger mesh.
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError>;
     /// Writes `model` to `path` (atomically). Formats that cannot be written say so.
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
         let _ = model;
         Err(IoError::Unsupported { path: path.to_owned(), format: self.name(), what: "writing" })
+    }
+    /// Every file [`Format::write`] creates or replaces for `path`: `path` itself, and for
+    /// formats of several files the others (RigNet's rig text has its mesh beside it).
+    fn outputs(&self, path: &Path) -> Vec<PathBuf> {
+        vec![path.to_owned()]
     }
 }
 
@@ -73,11 +85,36 @@ pub fn format_for(path: &Path) -> Result<&'static dyn Format, IoError> {
         .ok_or_else(|| IoError::UnknownFormat { path: path.to_owned(), extension: ext })
 }
 
-/// Reads and validates any supported file.
+/// Reads and validates any supported file under [`Limits::current`].
 pub fn import(path: &Path) -> Result<Imported, IoError> {
-    let imported = format_for(path)?.read(path)?;
+    import_with(path, &Limits::current())
+}
+
+/// Reads and validates any supported file under `limits`.
+pub fn import_with(path: &Path, limits: &Limits) -> Result<Imported, IoError> {
+    let format = format_for(path)?;
+    // The readers check what they hand to third-party parsers, but those parsers are large;
+    // should one still panic on some input, that is this file's error, not the end of a batch.
+    let read = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| format.read(path, limits)));
+    let imported = read.unwrap_or_else(|panic| {
+        let what = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        Err(IoError::parse(path, format.name(), format!("the reader failed on this file ({what})")))
+    })?;
+    let mesh = &imported.model.mesh;
+    limits
+        .check_mesh(mesh.vertex_count(), mesh.triangles.len())
+        .map_err(|m| IoError::parse(path, format.name(), m))?;
     imported.model.validate().map_err(|source| IoError::Invalid { path: path.to_owned(), source })?;
     Ok(imported)
+}
+
+/// Every file writing `path` creates or replaces (see [`Format::outputs`]).
+pub fn output_paths(path: &Path) -> Result<Vec<PathBuf>, IoError> {
+    Ok(format_for(path)?.outputs(path))
 }
 
 /// Reads and validates any supported file, dropping the warnings.

@@ -4,11 +4,12 @@
 //! use and drops unreferenced ones, while RigNet's `skin` lines index the file's `v` lines in
 //! order: vertex order must be the file's.
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, Write};
 use std::path::Path;
 
 use armo_core::{Mesh, Model, Vec3};
 
+use crate::limits::{Limits, read_regular_file};
 use crate::{Format, Imported, IoError, write_atomic};
 
 pub struct Obj;
@@ -22,9 +23,9 @@ impl Format for Obj {
     fn extensions(&self) -> &'static [&'static str] {
         &["obj"]
     }
-    fn read(&self, path: &Path) -> Result<Imported, IoError> {
-        let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
-        let mesh = parse_obj(BufReader::new(file)).map_err(|m| IoError::parse(path, "OBJ", m))?;
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
+        let bytes = read_regular_file(path, limits.max_file_bytes)?;
+        let mesh = parse_obj(bytes.as_slice(), limits).map_err(|m| IoError::parse(path, "OBJ", m))?;
         Ok(Imported { model: Model::unrigged(mesh), warnings: Vec::new() })
     }
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
@@ -32,8 +33,9 @@ impl Format for Obj {
     }
 }
 
-/// Reads `v` and `f` lines (polygons fanned into triangles; negative indices are relative).
-pub(crate) fn parse_obj(reader: impl BufRead) -> Result<Mesh, String> {
+/// Reads `v` and `f` lines (polygons fanned into triangles; negative indices are relative),
+/// stopping as soon as the mesh outgrows `limits` (a long `f` line makes many triangles).
+pub(crate) fn parse_obj(reader: impl BufRead, limits: &Limits) -> Result<Mesh, String> {
     let mut mesh = Mesh::default();
     for (n, line) in reader.lines().enumerate() {
         let line = line.map_err(|e| format!("line {}: {e}", n + 1))?;
@@ -70,10 +72,12 @@ pub(crate) fn parse_obj(reader: impl BufRead) -> Result<Mesh, String> {
                 for k in 2..corners.len() {
                     mesh.triangles.push([corners[0], corners[k - 1], corners[k]]);
                 }
+                limits.check_mesh(mesh.positions.len(), mesh.triangles.len())?;
             }
             _ => {}
         }
     }
+    limits.check_mesh(mesh.positions.len(), mesh.triangles.len())?;
     if mesh.positions.is_empty() {
         return Err("no vertices".into());
     }
@@ -98,12 +102,12 @@ impl Format for Ply {
     fn extensions(&self) -> &'static [&'static str] {
         &["ply"]
     }
-    fn read(&self, path: &Path) -> Result<Imported, IoError> {
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         use ply_rs_bw::{parser::Parser, ply::DefaultElement, ply::Property};
         let fail = |m: String| IoError::parse(path, "PLY", m);
-        let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
+        let bytes = read_regular_file(path, limits.max_file_bytes)?;
         let ply = Parser::<DefaultElement>::new()
-            .read_ply(&mut BufReader::new(file))
+            .read_ply(&mut bytes.as_slice())
             .map_err(|e| fail(e.to_string()))?;
         let mut mesh = Mesh::default();
         for v in ply.payload.get("vertex").ok_or_else(|| fail("no vertex element".into()))? {
@@ -129,6 +133,7 @@ impl Format for Ply {
             for k in 2..corners.len() {
                 mesh.triangles.push([corners[0], corners[k - 1], corners[k]].map(|i| i as u32));
             }
+            limits.check_mesh(mesh.positions.len(), mesh.triangles.len()).map_err(fail)?;
         }
         Ok(Imported { model: Model::unrigged(mesh), warnings: Vec::new() })
     }
@@ -141,9 +146,10 @@ impl Format for Stl {
     fn extensions(&self) -> &'static [&'static str] {
         &["stl"]
     }
-    fn read(&self, path: &Path) -> Result<Imported, IoError> {
-        let mut file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
-        let stl = stl_io::read_stl(&mut file).map_err(|e| IoError::parse(path, "STL", e))?;
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
+        let bytes = read_regular_file(path, limits.max_file_bytes)?;
+        let stl =
+            stl_io::read_stl(&mut std::io::Cursor::new(bytes)).map_err(|e| IoError::parse(path, "STL", e))?;
         let mesh = Mesh::new(
             stl.vertices.iter().map(|v| Vec3::from_array(v.0)).collect(),
             stl.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect(),

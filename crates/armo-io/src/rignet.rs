@@ -10,20 +10,22 @@
 //! The rig file holds no mesh; it sits beside one. Reading `DIR/NAME.txt` looks for the mesh at
 //! `DIR/NAME.obj`, then (for `NAME_rig.txt`) `DIR/NAME.obj` without the suffix, then RigNet's own
 //! layout `DIR/../obj/NAME.obj`. Writing `DIR/NAME.txt` (or `NAME_rig.txt`) also writes
-//! `DIR/NAME.obj`. The format names joints, so names are made unique and spaces replaced by `_`;
+//! `DIR/NAME.obj`, both or neither ([`write_atomic_all`]); [`Format::outputs`] names both, so
+//! callers can refuse to replace an input or say that a file beside the output is replaced. The format names joints, so names are made unique and spaces replaced by `_`;
 //! it has one root, so a forest is written with its extra roots attached to the nearest joint of
 //! the main tree ([`Skeleton::with_single_root`]).
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use armo_core::{Influence, Model, Rig, Skeleton, Skin, Vec3};
 
+use crate::atomic::Fill;
+use crate::limits::{Limits, read_regular_file};
 use crate::mesh_formats::{parse_obj, write_obj};
 use crate::names::unique_names;
-use crate::{Format, Imported, IoError, write_atomic};
+use crate::{Format, Imported, IoError, write_atomic_all};
 
 /// The suffix RigNet-style tools append to a rig file's stem.
 pub const RIGNET_SUFFIX: &str = "_rig";
@@ -37,8 +39,10 @@ impl Format for RigNet {
     fn extensions(&self) -> &'static [&'static str] {
         &["txt"]
     }
-    fn read(&self, path: &Path) -> Result<Imported, IoError> {
-        let text = std::fs::read_to_string(path).map_err(|e| IoError::io(path, e))?;
+    fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
+        let bytes = read_regular_file(path, limits.max_file_bytes)?;
+        let text =
+            String::from_utf8(bytes).map_err(|_| IoError::parse(path, "RigNet txt", "not UTF-8 text"))?;
         let candidates = mesh_candidates(path);
         let mesh_path = candidates.iter().find(|c| c.is_file()).ok_or_else(|| {
             let list: Vec<String> = candidates.iter().map(|c| c.display().to_string()).collect();
@@ -48,8 +52,8 @@ impl Format for RigNet {
                 format!("no mesh beside the rig; looked for {}", list.join(", ")),
             )
         })?;
-        let file = std::fs::File::open(mesh_path).map_err(|e| IoError::io(mesh_path, e))?;
-        let mesh = parse_obj(BufReader::new(file)).map_err(|m| IoError::parse(mesh_path, "OBJ", m))?;
+        let obj = read_regular_file(mesh_path, limits.max_file_bytes)?;
+        let mesh = parse_obj(obj.as_slice(), limits).map_err(|m| IoError::parse(mesh_path, "OBJ", m))?;
         let mut warnings = Vec::new();
         let rig = parse_rig(&text, mesh.vertex_count(), &mut warnings)
             .map_err(|m| IoError::parse(path, "RigNet txt", m))?;
@@ -62,8 +66,12 @@ impl Format for RigNet {
             what: "writing a model without a skeleton",
         })?;
         let text = rig_text(rig);
-        write_atomic(&mesh_path_for(path), |w| write_obj(&model.mesh, w))?;
-        write_atomic(path, |w| w.write_all(text.as_bytes()))
+        let mesh: Fill = Box::new(|w| write_obj(&model.mesh, w));
+        let rig: Fill = Box::new(move |w| w.write_all(text.as_bytes()));
+        write_atomic_all(vec![(mesh_path_for(path), mesh), (path.to_owned(), rig)])
+    }
+    fn outputs(&self, path: &Path) -> Vec<PathBuf> {
+        vec![path.to_owned(), mesh_path_for(path)]
     }
 }
 
@@ -153,6 +161,11 @@ pub fn parse_rig(text: &str, vertex_count: usize, warnings: &mut Vec<String>) ->
                     }
                 }
                 let sum: f32 = list.iter().map(|i| i.weight).sum();
+                if !sum.is_finite() {
+                    return Err(format!(
+                        "line {n}: the weights of vertex {vid} add up to more than a float holds"
+                    ));
+                }
                 if sum > 0.0 && (sum - 1.0).abs() > 1e-3 {
                     renormalised += 1;
                     list.iter_mut().for_each(|i| i.weight /= sum);

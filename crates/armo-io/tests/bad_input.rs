@@ -97,14 +97,15 @@ fn invalid_models_are_not_written() {
     assert_eq!(std::fs::read(&out).unwrap(), b"precious");
 }
 
-/// Inputs the fuzzer once crashed on (see fuzz/): each is rejected cleanly now.
+/// Inputs that once crashed a reader (found by the fuzzer or by probing, see fuzz/): each is a
+/// clean error naming the file, or a valid model.
 #[test]
 fn fuzz_regressions_are_errors() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_regressions");
     for entry in std::fs::read_dir(dir).unwrap() {
-        let bytes = std::fs::read(entry.unwrap().path()).unwrap();
-        if let Ok(imported) = armo_io::gltf_from_bytes(&bytes, None) {
-            imported.model.validate().unwrap();
+        let path = entry.unwrap().path();
+        if let Err(e) = read_model(&path) {
+            assert!(e.to_string().contains(&path.display().to_string()), "{e}");
         }
     }
 }

@@ -243,24 +243,35 @@ fn open_run(
     let settings =
         AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
     let out = &dir.root;
-    if resume {
+    let started = dir.config().exists();
+    if started {
         let saved = RunConfig::load(&dir.config())?;
-        if saved.model != run.model || saved.train != run.train || saved.data != run.data {
+        if resume && (saved.model != run.model || saved.train != run.train || saved.data != run.data) {
             return Err(ModelError::Config(format!(
                 "{}: the run was started with another config; resume with the same one",
                 dir.config().display()
             )));
         }
+    }
+    let has_checkpoint = started && recover_checkpoint(dir, progress)?;
+    if resume && has_checkpoint {
         let (model, optimizer, state) = load_checkpoint(dir, run, settings, device)?;
         truncate_logs(dir, state.step)?;
         progress.message(&format!("resuming {} at step {}", out.display(), state.step));
         Ok((model, optimizer, state))
     } else {
-        if dir.config().exists() {
+        if has_checkpoint {
             return Err(ModelError::Config(format!(
                 "{} already holds a run: pass --resume to continue it, or choose another --out",
                 out.display()
             )));
+        }
+        // Nothing to lose: a run killed before its first checkpoint starts again from step 0.
+        if started {
+            progress.message(&format!(
+                "{}: the run there stopped before its first checkpoint; starting it again",
+                out.display()
+            ));
         }
         std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, e))?;
         write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
@@ -439,12 +450,15 @@ pub fn reconstruct(
     decode(model, latent, config.vocab(), options)
 }
 
-/// Saves inference weights (safetensors, burn's Linear layout `[in, out]`).
+/// Saves inference weights (safetensors, burn's Linear layout `[in, out]`), durably: written
+/// beside `path`, synced, then renamed over it.
 pub fn save_weights(model: &ArAe, path: &Path) -> Result<(), ModelError> {
     let tmp = path.with_extension("safetensors.tmp");
     let mut store = SafetensorsStore::from_file(&tmp);
     model.save_into(&mut store).map_err(|e| ModelError::Checkpoint(format!("{}: {e}", path.display())))?;
-    std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
+    sync_file(&tmp)?;
+    std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))?;
+    sync_folder(path)
 }
 
 /// A trained run for inference (CPU): its config and its final weights, or its checkpoint's
@@ -488,7 +502,9 @@ fn save_checkpoint(
     optimizer: &AdamW,
     state: &TrainState,
 ) -> Result<(), ModelError> {
-    // Written into a fresh folder, then swapped in: a crash leaves the previous checkpoint whole.
+    // Written into a fresh folder (state.json last, every file synced), then swapped in: at any
+    // kill point a whole checkpoint exists, as checkpoint/ or, between the two renames, as
+    // checkpoint.old/ (which [`recover_checkpoint`] puts back).
     let fresh = dir.root.join("checkpoint.new");
     let _ = std::fs::remove_dir_all(&fresh);
     std::fs::create_dir_all(&fresh).map_err(|e| ModelError::io(&fresh, e))?;
@@ -498,14 +514,41 @@ fn save_checkpoint(
         &fresh.join(STATE),
         serde_json::to_string_pretty(state).expect("state serialises").as_bytes(),
     )?;
-    let old = dir.root.join("checkpoint.old");
+    sync_folder(&fresh.join(STATE))?;
+    let old = old_checkpoint(dir);
     let _ = std::fs::remove_dir_all(&old);
     if dir.checkpoint().exists() {
         std::fs::rename(dir.checkpoint(), &old).map_err(|e| ModelError::io(&old, e))?;
     }
     std::fs::rename(&fresh, dir.checkpoint()).map_err(|e| ModelError::io(&dir.checkpoint(), e))?;
+    sync_folder(&dir.checkpoint())?;
     let _ = std::fs::remove_dir_all(&old);
     Ok(())
+}
+
+fn old_checkpoint(dir: &RunDir) -> PathBuf {
+    dir.root.join("checkpoint.old")
+}
+
+/// Whether `dir` has a whole checkpoint, putting back the previous one if a kill fell between
+/// the two renames of [`save_checkpoint`]. A half-written `checkpoint.new/` is dropped.
+fn recover_checkpoint(dir: &RunDir, progress: &dyn Progress) -> Result<bool, ModelError> {
+    let _ = std::fs::remove_dir_all(dir.root.join("checkpoint.new"));
+    if dir.checkpoint().join(STATE).exists() {
+        return Ok(true);
+    }
+    let old = old_checkpoint(dir);
+    if !old.join(STATE).exists() {
+        return Ok(false);
+    }
+    progress.message(&format!(
+        "{}: restoring the previous checkpoint (the last save was cut off)",
+        old.display()
+    ));
+    let _ = std::fs::remove_dir_all(dir.checkpoint());
+    std::fs::rename(&old, dir.checkpoint()).map_err(|e| ModelError::io(&old, e))?;
+    sync_folder(&dir.checkpoint())?;
+    Ok(true)
 }
 
 fn load_checkpoint(
@@ -568,10 +611,23 @@ fn write_plot(dir: &RunDir) -> Result<(), ModelError> {
     write_file(&dir.plot(), &png)
 }
 
+/// Writes `path` durably: a synced temporary sibling renamed over it.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ModelError> {
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, bytes).map_err(|e| ModelError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))
+    sync_file(&tmp)?;
+    std::fs::rename(&tmp, path).map_err(|e| ModelError::io(path, e))?;
+    sync_folder(path)
+}
+
+fn sync_file(path: &Path) -> Result<(), ModelError> {
+    std::fs::File::open(path).and_then(|f| f.sync_all()).map_err(|e| ModelError::io(path, e))
+}
+
+/// Makes renames in `path`'s folder durable.
+fn sync_folder(path: &Path) -> Result<(), ModelError> {
+    let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::File::open(folder).and_then(|f| f.sync_all()).map_err(|e| ModelError::io(folder, e))
 }
 
 fn append(path: &Path, line: &str) -> Result<(), ModelError> {

@@ -15,21 +15,6 @@ fn losses(dir: &std::path::Path) -> Vec<String> {
         .collect()
 }
 
-/// Every float parameter's values, by path.
-struct Collect<'a>(&'a mut Vec<(String, Vec<f32>)>, Vec<String>);
-
-impl burn::module::ModuleVisitor for Collect<'_> {
-    fn enter_module(&mut self, name: &str, _: &str) {
-        self.1.push(name.to_string());
-    }
-    fn exit_module(&mut self, _: &str, _: &str) {
-        self.1.pop();
-    }
-    fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<burn::tensor::Tensor<D>>) {
-        self.0.push((self.1.join("."), param.val().into_data().try_to_vec().unwrap()));
-    }
-}
-
 #[test]
 fn resumed_run_matches_uninterrupted_run() {
     let run = common::tiny_run(6);
@@ -49,14 +34,7 @@ fn resumed_run_matches_uninterrupted_run() {
     assert_eq!(b.step, 6);
 
     assert_eq!(losses(&straight), losses(&split));
-    let device = burn::tensor::Device::flex();
-    let weights = |dir: &std::path::Path| -> Vec<(String, Vec<f32>)> {
-        let model = armo_model::load_weights(&run.model, &dir.join("model.safetensors"), &device).unwrap();
-        let mut out = Vec::new();
-        let mut collect = Collect(&mut out, Vec::new());
-        burn::module::Module::visit(&model, &mut collect);
-        out
-    };
+    let weights = |dir: &std::path::Path| common::parameters(&run.model, &dir.join("model.safetensors"));
     let (wa, wb) = (weights(&straight), weights(&split));
     assert_eq!(wa.len(), wb.len());
     for ((name, a), (_, b)) in wa.iter().zip(&wb) {

@@ -175,6 +175,13 @@ impl SkinningMethod for GeodesicVoxelBinding {
                 cell_of_slot.push(i);
             }
         }
+        if cell_of_slot.is_empty() {
+            // No solid at all (a mesh without triangles, or points only): nothing to search
+            // (a search for the nearest solid voxel would scan the whole grid per sample).
+            let influences =
+                vertices.iter().map(|&p| self.weights_from(euclidean(&segments, bones.len(), p).into_iter()));
+            return Ok(Skin { influences: influences.collect() });
+        }
         let k = self.max_influences.max(1);
         let mut labels = Labels::new(cell_of_slot.len(), k);
         let mut queue = BucketQueue::new(0.25 * grid.voxel);

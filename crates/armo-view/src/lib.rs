@@ -5,15 +5,34 @@
 //!
 //! The page reports what it loaded in `#status` (`data-bones`, `data-nonblank`), which the
 //! headless-Chromium test reads.
+//!
+//! Binding 127.0.0.1 keeps other machines out, but not other web pages in the user's browser: a
+//! page whose domain resolves to 127.0.0.1 (DNS rebinding) could read the model. So a request
+//! is answered only when its `Host` names the loopback (`localhost`, `127.0.0.1`, `[::1]`). A
+//! connection that sends no request head within [`HEADER_TIMEOUT`] is closed, and at most
+//! [`MAX_CONNECTIONS`] are served at once, so idle sockets cannot exhaust the server.
 
 use std::net::SocketAddr;
 use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
 
 use armo_core::Model;
 use axum::Router;
+use axum::extract::Request;
 use axum::http::{StatusCode, header};
+use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
+use hyper_util::rt::{TokioIo, TokioTimer};
+use hyper_util::service::TowerToHyperService;
+use tokio::net::TcpListener;
+use tokio::sync::Semaphore;
+
+/// A connection that has not sent its request head in this time is closed.
+pub const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+/// Connections served at once; more wait for a free slot.
+pub const MAX_CONNECTIONS: usize = 64;
 
 /// Static files of the page: (URL path, content type, bytes).
 const ASSETS: &[(&str, &str, &[u8])] = &[
@@ -97,7 +116,29 @@ pub fn router(page: Page) -> Router {
     for &(path, content_type, bytes) in ASSETS {
         router = router.route(path, get(move || async move { respond(content_type, bytes.to_vec()) }));
     }
-    router.fallback(|| async { (StatusCode::NOT_FOUND, "not found") })
+    router
+        .fallback(|| async { (StatusCode::NOT_FOUND, "not found") })
+        .layer(axum::middleware::from_fn(loopback_host_only))
+}
+
+/// Answers only requests addressed to a loopback name (see the crate doc).
+async fn loopback_host_only(request: Request, next: Next) -> Response {
+    let host = request.headers().get(header::HOST).and_then(|h| h.to_str().ok());
+    if host.is_some_and(is_loopback_host) {
+        next.run(request).await
+    } else {
+        (StatusCode::MISDIRECTED_REQUEST, "armo view answers only to localhost, 127.0.0.1 or [::1]\n")
+            .into_response()
+    }
+}
+
+/// Whether a `Host` header value (`name` or `name:port`) names the loopback.
+pub fn is_loopback_host(host: &str) -> bool {
+    let name = match host.rsplit_once(':') {
+        Some((name, port)) if !port.is_empty() && port.bytes().all(|b| b.is_ascii_digit()) => name,
+        _ => host,
+    };
+    ["localhost", "127.0.0.1", "[::1]"].iter().any(|n| name.eq_ignore_ascii_case(n))
 }
 
 /// Binds 127.0.0.1:`port` (0: any free port) and returns the address and the server future.
@@ -105,8 +146,33 @@ pub async fn bind(
     page: Page,
     port: u16,
 ) -> std::io::Result<(SocketAddr, impl std::future::Future<Output = std::io::Result<()>> + use<>)> {
-    let listener = tokio::net::TcpListener::bind(("127.0.0.1", port)).await?;
+    let listener = TcpListener::bind(("127.0.0.1", port)).await?;
     let addr = listener.local_addr()?;
-    let router = router(page);
-    Ok((addr, async move { axum::serve(listener, router).await }))
+    Ok((addr, serve(listener, router(page))))
+}
+
+/// Serves HTTP/1.1 on `listener` with the limits of the crate doc (axum's own `serve` sets no
+/// header timeout and no connection cap).
+async fn serve(listener: TcpListener, router: Router) -> std::io::Result<()> {
+    let slots = Arc::new(Semaphore::new(MAX_CONNECTIONS));
+    loop {
+        let slot = Arc::clone(&slots).acquire_owned().await.expect("the semaphore is never closed");
+        let stream = match listener.accept().await {
+            Ok((stream, _)) => stream,
+            // Out of file descriptors and the like: wait, then go on serving.
+            Err(_) => {
+                tokio::time::sleep(Duration::from_millis(100)).await;
+                continue;
+            }
+        };
+        let service = TowerToHyperService::new(router.clone());
+        tokio::spawn(async move {
+            let _ = hyper::server::conn::http1::Builder::new()
+                .timer(TokioTimer::new())
+                .header_read_timeout(HEADER_TIMEOUT)
+                .serve_connection(TokioIo::new(stream), service)
+                .await;
+            drop(slot);
+        });
+    }
 }

@@ -1,6 +1,6 @@
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 /// Convert between model formats, keeping mesh, skeleton and skin weights.
 ///
@@ -19,9 +19,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    if args.input.canonicalize().ok().is_some_and(|i| args.output.canonicalize().ok() == Some(i)) {
-        bail!("{}: input and output are the same file", args.output.display());
-    }
+    super::check_output(&args.output, &[&args.input])?;
     let imported = armo_io::import(&args.input)?;
     for w in &imported.warnings {
         tracing::warn!("{}: {w}", args.input.display());

@@ -9,7 +9,47 @@ pub mod synth;
 pub mod train;
 pub mod view;
 
+use std::path::Path;
+
+use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+
+/// The error and its causes on one line, leaving out a cause whose text the line already holds
+/// (many errors repeat their source in their own message).
+pub fn error_text(error: &anyhow::Error) -> String {
+    let mut text = error.to_string();
+    for cause in error.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text = format!("{text}: {cause}");
+        }
+    }
+    text
+}
+
+/// Refuses an `output` whose writing would replace one of `inputs` (or a file an input reads,
+/// such as a RigNet rig's mesh), and says when writing it also replaces a file beside it that
+/// the user did not name.
+pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<()> {
+    let mut read = Vec::new();
+    for input in inputs {
+        read.extend(armo_io::output_paths(input).unwrap_or_else(|_| vec![input.to_path_buf()]));
+    }
+    for written in armo_io::output_paths(output)? {
+        let Ok(real) = written.canonicalize() else { continue };
+        if let Some(input) = read.iter().find(|i| i.canonicalize().ok().as_ref() == Some(&real)) {
+            bail!(
+                "{}: writing it would replace the input {}; choose another output",
+                output.display(),
+                input.display()
+            );
+        }
+        if written != output {
+            tracing::warn!("{}: also replaces {} (written beside it)", output.display(), written.display());
+        }
+    }
+    Ok(())
+}
 
 /// A progress bar with ETA on stderr (hidden when stderr is not a terminal).
 pub fn progress(len: usize, what: &str) -> ProgressBar {

@@ -1,6 +1,6 @@
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use armo_pipeline::{rig, skeleton_method, skinning_method};
 use rayon::prelude::*;
 
@@ -43,6 +43,7 @@ pub fn run(args: Args) -> Result<()> {
     let skeleton = skeleton_method(&args.method)?;
     let skinning = skinning_method(&args.skinning, &args.gvb.options())?;
     let rig_file = |input: &Path, output: &Path| -> Result<()> {
+        super::check_output(output, &[input])?;
         let mesh = armo_io::read_model(input)?.mesh;
         let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref())
             .with_context(|| format!("{}: rigging failed", input.display()))?;
@@ -75,9 +76,14 @@ pub fn run(args: Args) -> Result<()> {
         .par_iter()
         .filter_map(|input| {
             let stem = input.file_stem().unwrap_or_default().to_string_lossy();
-            let result = rig_file(input, &out_dir.join(format!("{stem}.glb")));
+            let output = out_dir.join(format!("{stem}.glb"));
+            // One bad file is reported with the others, never the end of the batch.
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| rig_file(input, &output)))
+                .unwrap_or_else(|_| {
+                    Err(anyhow!("{}: armo failed on this file (a bug; please report it)", input.display()))
+                });
             bar.inc(1);
-            result.err().map(|e| format!("{e:#}"))
+            result.err().map(|e| super::error_text(&e))
         })
         .collect();
     bar.finish_and_clear();

@@ -27,6 +27,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    super::check_output(&args.output, &[&args.mesh, &args.skeleton])?;
     let method = skinning_method(&args.method, &args.gvb.options())?;
     let mesh = armo_io::read_model(&args.mesh)?.mesh;
     let source = armo_io::read_model(&args.skeleton)?;

@@ -1,0 +1,52 @@
+//! A run folder survives a kill at any point: before its first checkpoint (resume starts over,
+//! and so does a plain restart), between the two renames of a checkpoint swap (the previous
+//! checkpoint is put back), and in the middle of writing a checkpoint (the half is dropped).
+//! (One test in this binary: burn's seed is global.)
+
+mod common;
+
+use armo_model::data::TrainingData;
+use armo_model::train::{ORDERING, Quiet};
+
+fn losses(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("log.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
+        .collect()
+}
+
+#[test]
+fn runs_resume_or_restart_from_any_kill_point() {
+    let run = common::tiny_run(4);
+    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let tmp = tempfile::tempdir().unwrap();
+    let straight = tmp.path().join("straight");
+    armo_model::train(&run, &data, &[], &straight, false, None, &Quiet).unwrap();
+
+    // Killed before its first checkpoint: config and some log rows, no checkpoint/.
+    let early = tmp.path().join("early");
+    armo_model::train(&run, &data, &[], &early, false, Some(2), &Quiet).unwrap();
+    std::fs::remove_dir_all(early.join("checkpoint")).unwrap();
+    let resumed = armo_model::train(&run, &data, &[], &early, true, None, &Quiet).unwrap();
+    assert_eq!(resumed.step, 4);
+    assert_eq!(losses(&early), losses(&straight), "--resume starts such a run over from step 0");
+    let restart = tmp.path().join("restart");
+    armo_model::train(&run, &data, &[], &restart, false, Some(2), &Quiet).unwrap();
+    std::fs::remove_dir_all(restart.join("checkpoint")).unwrap();
+    assert_eq!(armo_model::train(&run, &data, &[], &restart, false, None, &Quiet).unwrap().step, 4);
+
+    // Killed between the swap's two renames: only checkpoint.old/ (and a half-written .new).
+    let swap = tmp.path().join("swap");
+    armo_model::train(&run, &data, &[], &swap, false, Some(2), &Quiet).unwrap();
+    std::fs::rename(swap.join("checkpoint"), swap.join("checkpoint.old")).unwrap();
+    std::fs::create_dir(swap.join("checkpoint.new")).unwrap();
+    std::fs::write(swap.join("checkpoint.new/model.safetensors"), b"half").unwrap();
+    let resumed = armo_model::train(&run, &data, &[], &swap, true, None, &Quiet).unwrap();
+    assert_eq!(resumed.step, 4);
+    assert_eq!(losses(&swap), losses(&straight), "resumed from the restored step-2 checkpoint");
+    assert!(!swap.join("checkpoint.old").exists() && !swap.join("checkpoint.new").exists());
+    let weights = |dir: &std::path::Path| common::parameters(&run.model, &dir.join("model.safetensors"));
+    assert!(weights(&straight) == weights(&swap), "final weights differ from the uninterrupted run");
+}
