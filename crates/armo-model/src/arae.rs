@@ -14,6 +14,7 @@ use burn::tensor::{Bool, Device, Int, Tensor};
 
 use crate::batch::Batch;
 use crate::config::ArAeConfig;
+use crate::features::feature_width;
 use crate::nn::{Block, CrossBlock};
 
 #[derive(Module, Debug)]
@@ -36,22 +37,6 @@ pub struct ArAe {
     head: Linear,
     heads: usize,
     frequency_bands: usize,
-}
-
-/// The features of one joint pair: for each of the 6 coordinates, x and sin/cos(2^k·π·x).
-pub fn pair_features(pair: [f32; 6], bands: usize, out: &mut Vec<f32>) {
-    for x in pair {
-        out.push(x);
-        for k in 0..bands {
-            let a = (1u32 << k) as f32 * std::f32::consts::PI * x;
-            out.push(a.sin());
-            out.push(a.cos());
-        }
-    }
-}
-
-pub fn feature_width(bands: usize) -> usize {
-    6 * (1 + 2 * bands)
 }
 
 impl ArAe {

@@ -4,7 +4,7 @@ use armo_core::Skeleton;
 use armo_tokens::{Ordering, Quantizer, TOKENS_PER_JOINT, Vocab, tokenize};
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
-use crate::arae::{feature_width, pair_features};
+use crate::features::{feature_width, pair_features};
 
 /// One skeleton as the ArAE sees it: its tokens, and the (parent, joint) pairs the encoder reads,
 /// taken from the tokens' bin centres, so the encoder input is exactly what must be decoded.

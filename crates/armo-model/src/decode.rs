@@ -8,7 +8,7 @@
 //! a joint never repeats an earlier joint's position.
 
 use armo_tokens::{Quantizer, TOKENS_PER_JOINT, Vocab};
-use burn::tensor::{Int, Tensor, TensorData};
+use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
@@ -412,4 +412,17 @@ fn nearest_reencoding(
         }
     }
     best.into_iter().map(|b| b.1).collect()
+}
+
+/// Encodes `examples` and decodes their latents back to tokens.
+pub fn reconstruct(
+    model: &ArAe,
+    config: &crate::config::ArAeConfig,
+    examples: &[Example],
+    options: &DecodeOptions,
+    device: &Device,
+) -> Vec<Vec<u32>> {
+    let batch = Batch::new(examples, config.vocab(), config.frequency_bands, device);
+    let latent = model.encode(batch.features, batch.padding);
+    decode(model, latent, config.vocab(), options)
 }

@@ -9,7 +9,7 @@ use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use safetensors::tensor::{Dtype, TensorView};
 
-use crate::ModelError;
+use crate::NetworkError;
 
 #[derive(Clone, Copy, Debug)]
 pub struct AdamWSettings {
@@ -57,12 +57,12 @@ impl AdamW {
 
     /// The moments as safetensors bytes (`first.<path>`, `second.<path>`; the step count in
     /// the metadata).
-    pub fn to_safetensors(&self) -> Result<Vec<u8>, ModelError> {
+    pub fn to_safetensors(&self) -> Result<Vec<u8>, NetworkError> {
         let mut buffers: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
         for (path, m) in &self.moments {
             for (kind, t) in [("first", &m.first), ("second", &m.second)] {
                 let values: Vec<f32> =
-                    t.to_data().try_to_vec::<f32>().map_err(|e| ModelError::Tensor(format!("{e:?}")))?;
+                    t.to_data().try_to_vec::<f32>().map_err(|e| NetworkError::Tensor(format!("{e:?}")))?;
                 buffers.push((format!("{kind}.{path}"), vec![values.len()], f32_le_bytes(&values)));
             }
         }
@@ -71,11 +71,11 @@ impl AdamW {
             .map(|(name, shape, bytes)| {
                 TensorView::new(Dtype::F32, shape.clone(), bytes)
                     .map(|v| (name.clone(), v))
-                    .map_err(|e| ModelError::Tensor(e.to_string()))
+                    .map_err(|e| NetworkError::Tensor(e.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
         let metadata = HashMap::from([("steps".to_string(), self.steps.to_string())]);
-        safetensors::serialize(views, Some(metadata)).map_err(|e| ModelError::Tensor(e.to_string()))
+        safetensors::serialize(views, Some(metadata)).map_err(|e| NetworkError::Tensor(e.to_string()))
     }
 
     /// Restores what [`to_safetensors`](Self::to_safetensors) wrote.
@@ -83,8 +83,8 @@ impl AdamW {
         settings: AdamWSettings,
         bytes: &[u8],
         device: &Device,
-    ) -> Result<Self, ModelError> {
-        let bad = |e: String| ModelError::Checkpoint(format!("optimizer state: {e}"));
+    ) -> Result<Self, NetworkError> {
+        let bad = |e: String| NetworkError::Weights(format!("optimizer state: {e}"));
         let (_, metadata) = safetensors::SafeTensors::read_metadata(bytes).map_err(|e| bad(e.to_string()))?;
         let steps = metadata
             .metadata()
@@ -93,7 +93,7 @@ impl AdamW {
             .and_then(|s| s.parse().ok())
             .ok_or_else(|| bad("no step count".into()))?;
         let tensors = safetensors::SafeTensors::deserialize(bytes).map_err(|e| bad(e.to_string()))?;
-        let load = |name: &str| -> Result<Tensor<1>, ModelError> {
+        let load = |name: &str| -> Result<Tensor<1>, NetworkError> {
             let view = tensors.tensor(name).map_err(|e| bad(e.to_string()))?;
             let values: Vec<f32> =
                 view.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();

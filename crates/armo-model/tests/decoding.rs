@@ -2,11 +2,8 @@
 //! model (random weights, random latents, sampling at temperature 1); and the grammar admits
 //! every real token sequence.
 
-mod common;
-
 use armo_model::decode::{DecodeOptions, Grammar, Pick, Sampling, Search, beam_search, decode};
-use armo_model::train::ORDERING;
-use armo_model::{ArAe, Example};
+use armo_model::{ArAe, ArAeConfig, Example, ORDERING};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Strictness, TOKENS_PER_JOINT, detokenize};
 use burn::tensor::{Device, Distribution, Tensor};
@@ -16,7 +13,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
     #[test]
     fn random_models_decode_valid_sequences(seed in 0u64..1_000_000, cap in 1usize..10, top_k in 0usize..20) {
-        let config = common::tiny_model();
+        let config = ArAeConfig::tiny();
         let device = Device::flex();
         device.seed(seed);
         let model = ArAe::new(&config, &device);
@@ -40,7 +37,7 @@ proptest! {
 
 #[test]
 fn grammar_admits_generated_skeletons() {
-    let config = common::tiny_model();
+    let config = ArAeConfig::tiny();
     let vocab = config.vocab();
     let q = config.quantizer();
     for (i, category) in Category::ALL.iter().cycle().take(40).enumerate() {
@@ -67,7 +64,7 @@ fn grammar_admits_generated_skeletons() {
 
 #[test]
 fn grammar_forces_root_parent_and_eos_at_the_cap() {
-    let vocab = common::tiny_model().vocab();
+    let vocab = ArAeConfig::tiny().vocab();
     let mut g = Grammar::new(vocab, 1);
     assert!(!g.allows(vocab.eos()), "EOS before any joint");
     for t in [10, 20, 30] {
@@ -83,7 +80,7 @@ fn grammar_forces_root_parent_and_eos_at_the_cap() {
 
 #[test]
 fn cached_decoding_matches_the_full_forward_pass() {
-    let config = common::tiny_model();
+    let config = ArAeConfig::tiny();
     let device = Device::flex();
     device.seed(11);
     let model = ArAe::new(&config, &device);
@@ -123,7 +120,7 @@ proptest! {
     /// come most likely first, and a beam of one is greedy decoding.
     #[test]
     fn beam_search_scores_its_sequences_exactly(seed in 0u64..1_000_000, cap in 1usize..6) {
-        let config = common::tiny_model();
+        let config = ArAeConfig::tiny();
         let device = Device::flex();
         device.seed(seed);
         let model = ArAe::new(&config, &device);

@@ -64,14 +64,14 @@ pub fn run(args: Args) -> Result<()> {
     match args.what {
         What::Synth { count, seed } => synth(count, seed),
         What::Model { config, batch, joints, steps, shards, json } => {
-            let run = armo_model::RunConfig::load(&config)?;
+            let run = armo_train::RunConfig::load(&config)?;
             anyhow::ensure!(
                 joints >= 1 && joints <= run.model.max_joints,
                 "--joints must be in 1..={}",
                 run.model.max_joints
             );
             let shards = shards.unwrap_or(run.train.parallel_shards);
-            let r = armo_model::bench::run(&run.model, batch.max(1), joints, steps.max(1), shards);
+            let r = armo_train::bench::run(&run.model, batch.max(1), joints, steps.max(1), shards);
             println!(
                 "ArAE {} ({} parameters), batch {} × {} joints = {} tokens/step in {} shards, {} threads:\n  \
                  training: {:.3} s/step, {:.0} tokens/s\n  decoding: {:.2} ms/token (batch 1, KV cache)",

@@ -2,10 +2,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use armo_model::data::{TrainingData, held_out_real};
-use armo_model::train::{ORDERING, load_run};
-use armo_model::{DecodeOptions, Pick, Search, ValidationSet, validate};
+use armo_model::{DecodeOptions, ORDERING, Pick, Search};
 use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
+use armo_train::dataset::load_real;
+use armo_train::{TrainingData, ValidationSet, held_out_real, load_run, validate};
 
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
 ///
@@ -122,7 +122,7 @@ pub fn run(args: Args) -> Result<()> {
 fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
     let (run, model, weights) = load_run(run_dir)?;
     let test = match &args.gt {
-        Some(gt) => super::train::load_real(gt)?.1,
+        Some(gt) => load_real(gt)?.test,
         None => Vec::new(),
     };
     let real = held_out_real(&test, args.poses, run.data.pose_max_degrees, run.model.max_joints);

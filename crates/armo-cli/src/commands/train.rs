@@ -1,10 +1,9 @@
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
-use armo_io::manifest::Manifest;
-use armo_model::data::{RealModel, TrainingData, held_out_real};
-use armo_model::train::{ORDERING, Progress};
-use armo_model::{RunConfig, ValidationSet};
+use anyhow::Result;
+use armo_model::ORDERING;
+use armo_train::dataset::{RealSplit, load_real};
+use armo_train::{Progress, RunConfig, TrainJob, TrainingData, ValidationSet, held_out_real};
 use indicatif::ProgressBar;
 
 /// Train armo's networks.
@@ -65,13 +64,13 @@ pub fn run(args: Args) -> Result<()> {
 
 fn train_arae(args: ArAeArgs) -> Result<()> {
     let run = RunConfig::load(&args.config)?;
-    if run.data.max_joints > run.model.max_joints {
-        bail!("{}: data.max_joints exceeds model.max_joints", args.config.display());
-    }
-    let (train, test) = match &args.data {
+    let RealSplit { train, test, skipped } = match &args.data {
         Some(dir) => load_real(dir)?,
-        None => (Vec::new(), Vec::new()),
+        None => RealSplit::default(),
     };
+    for s in &skipped {
+        eprintln!("skipped {s}");
+    }
     eprintln!("real models: {} train, {} held out", train.len(), test.len());
     let real_validation = held_out_real(&test, 0, run.data.pose_max_degrees, run.model.max_joints);
     let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, train);
@@ -86,62 +85,21 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
         },
     ];
     let progress = Bar(ProgressBar::new(0));
-    let summary =
-        armo_model::train(&run, &data, &validation, &args.out, args.resume, args.stop_after, &progress)?;
+    let job = TrainJob {
+        run: &run,
+        data: &data,
+        validation: &validation,
+        out: &args.out,
+        resume: args.resume,
+        stop_after: args.stop_after,
+    };
+    let summary = armo_train::train(&job, &progress)?;
     progress.0.finish_and_clear();
     eprintln!(
         "step {} of {}: loss {:.4}, {:.0} s of training, {} tokens",
         summary.step, run.train.steps, summary.last_loss, summary.seconds, summary.tokens
     );
     Ok(())
-}
-
-/// Real rigged models split into (train, test).
-pub(crate) fn load_real(dir: &Path) -> Result<(Vec<RealModel>, Vec<RealModel>)> {
-    if let Some(shards) = parquet_shards(dir)? {
-        let mut train = Vec::new();
-        for shard in shards {
-            for r in armo_data::read_parquet(&shard)? {
-                if r.model.rig.is_some() {
-                    train.push(RealModel { id: r.id, category: r.category, model: r.model });
-                }
-            }
-        }
-        return Ok((train, Vec::new()));
-    }
-    let mut manifest =
-        Manifest::read(dir).with_context(|| format!("{}: --data needs a manifest.csv", dir.display()))?;
-    manifest.assign_missing_splits();
-    let (mut train, mut test) = (Vec::new(), Vec::new());
-    for entry in &manifest.entries {
-        let path = manifest.path_of(entry);
-        let model = armo_io::read_model(&path).with_context(|| format!("{}", path.display()))?;
-        if model.rig.is_none() {
-            eprintln!("skipped {}: no skeleton", path.display());
-            continue;
-        }
-        let real = RealModel { id: entry.id.clone(), category: entry.category.clone(), model };
-        if entry.split.as_deref() == Some("test") { test.push(real) } else { train.push(real) }
-    }
-    Ok((train, test))
-}
-
-/// The Parquet shards at `path` (a file, or a folder holding `*.parquet` and no manifest).
-fn parquet_shards(path: &Path) -> Result<Option<Vec<PathBuf>>> {
-    let is_parquet = |p: &Path| p.extension().is_some_and(|e| e == "parquet");
-    if path.is_file() && is_parquet(path) {
-        return Ok(Some(vec![path.to_path_buf()]));
-    }
-    if !path.is_dir() || path.join("manifest.csv").is_file() {
-        return Ok(None);
-    }
-    let mut shards: Vec<PathBuf> = std::fs::read_dir(path)
-        .with_context(|| format!("{}: cannot list", path.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| is_parquet(p))
-        .collect();
-    shards.sort();
-    Ok((!shards.is_empty()).then_some(shards))
 }
 
 struct Bar(ProgressBar);

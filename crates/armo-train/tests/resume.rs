@@ -3,8 +3,8 @@
 
 mod common;
 
-use armo_model::data::TrainingData;
-use armo_model::train::{ORDERING, Quiet};
+use armo_model::ORDERING;
+use armo_train::TrainingData;
 
 fn losses(dir: &std::path::Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("log.csv"))
@@ -22,15 +22,15 @@ fn resumed_run_matches_uninterrupted_run() {
     let tmp = tempfile::tempdir().unwrap();
     let (straight, split) = (tmp.path().join("straight"), tmp.path().join("split"));
 
-    let a = armo_model::train(&run, &data, &[], &straight, false, None, &Quiet).unwrap();
+    let a = common::train(&run, &data, &straight, false, None).unwrap();
     assert_eq!(a.step, 6);
 
-    let first = armo_model::train(&run, &data, &[], &split, false, Some(3), &Quiet).unwrap();
+    let first = common::train(&run, &data, &split, false, Some(3)).unwrap();
     assert_eq!(first.step, 3);
     assert!(!split.join("model.safetensors").exists(), "a paused run has no final weights");
     // Starting again without --resume must refuse rather than overwrite.
-    assert!(armo_model::train(&run, &data, &[], &split, false, None, &Quiet).is_err());
-    let b = armo_model::train(&run, &data, &[], &split, true, None, &Quiet).unwrap();
+    assert!(common::train(&run, &data, &split, false, None).is_err());
+    let b = common::train(&run, &data, &split, true, None).unwrap();
     assert_eq!(b.step, 6);
 
     assert_eq!(losses(&straight), losses(&split));

@@ -1,13 +1,13 @@
 //! Diagnostic: how long drawing a training batch takes and how much of it is padding, for a run
 //! config (synthetic skeletons only, as with no --data).
 //!
-//!     cargo run --release -p armo-model --example batch_stats -- configs/arae-small.json
+//!     cargo run --release -p armo-train --example batch_stats -- configs/arae-small.json
 
 use std::time::Instant;
 
-use armo_model::RunConfig;
-use armo_model::data::TrainingData;
-use armo_model::train::ORDERING;
+use armo_model::ORDERING;
+use armo_train::RunConfig;
+use armo_train::TrainingData;
 
 fn main() {
     let path = std::path::PathBuf::from(std::env::args().nth(1).expect("CONFIG"));

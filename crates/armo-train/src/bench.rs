@@ -8,12 +8,9 @@ use armo_core::{Skeleton, Vec3};
 use burn::module::Module;
 use burn::tensor::Device;
 
-use crate::arae::ArAe;
-use crate::batch::{Batch, Example};
-use crate::config::ArAeConfig;
-use crate::decode::{DecodeOptions, decode};
-use crate::optim::{AdamW, AdamWSettings};
-use crate::train::{ORDERING, train_step};
+use armo_model::{AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, DecodeOptions, Example, ORDERING, decode};
+
+use crate::train::train_step;
 
 /// A skeleton of `joints` joints: a spine with side branches, spread over model space.
 pub fn bench_skeleton(joints: usize, variant: usize) -> Skeleton {

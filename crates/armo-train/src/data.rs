@@ -11,7 +11,8 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
-use crate::batch::Example;
+use armo_model::Example;
+
 use crate::config::DataConfig;
 
 /// A real rigged model in its own space, with its category (the manifest's name).

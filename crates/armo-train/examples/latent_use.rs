@@ -1,11 +1,12 @@
 //! Diagnostic: teacher-forced loss of a checkpoint with each skeleton's own latent vs. with the
 //! latents rolled by one across the batch. A model that ignores its latent scores the same.
 //!
-//!     cargo run --release -p armo-model --example latent_use -- RUN_DIR
+//!     cargo run --release -p armo-train --example latent_use -- RUN_DIR
 
-use armo_model::data::TrainingData;
-use armo_model::train::ORDERING;
-use armo_model::{Batch, RunConfig, load_weights};
+use armo_model::ORDERING;
+use armo_model::{Batch, load_weights};
+use armo_train::RunConfig;
+use armo_train::TrainingData;
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Tensor};
 

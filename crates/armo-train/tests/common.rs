@@ -1,27 +1,14 @@
-//! A tiny ArAE configuration for tests: trains in seconds on two cores.
+//! A tiny run for tests: trains in seconds on two cores.
 
-use armo_model::{ArAeConfig, DataConfig, RunConfig, TrainConfig};
-
-#[allow(dead_code)]
-pub fn tiny_model() -> ArAeConfig {
-    ArAeConfig {
-        bins: 256,
-        max_joints: 16,
-        d_model: 64,
-        heads: 4,
-        encoder_layers: 1,
-        decoder_layers: 2,
-        latent_tokens: 8,
-        latent_channels: 16,
-        frequency_bands: 6,
-        mlp_ratio: 2,
-    }
-}
+use armo_model::ArAeConfig;
+use armo_train::{
+    DataConfig, Quiet, RunConfig, TrainConfig, TrainError, TrainJob, TrainSummary, TrainingData,
+};
 
 #[allow(dead_code)]
 pub fn tiny_run(steps: u64) -> RunConfig {
     RunConfig {
-        model: tiny_model(),
+        model: ArAeConfig::tiny(),
         data: DataConfig {
             real_fraction: 0.0,
             pose_probability: 0.5,
@@ -73,4 +60,16 @@ pub fn parameters(config: &ArAeConfig, weights: &std::path::Path) -> Vec<(String
     let mut out = Vec::new();
     burn::module::Module::visit(&model, &mut Collect(&mut out, Vec::new()));
     out
+}
+
+/// Trains `run` in `out` with no validation sets and no progress output.
+#[allow(dead_code)]
+pub fn train(
+    run: &RunConfig,
+    data: &TrainingData,
+    out: &std::path::Path,
+    resume: bool,
+    stop_after: Option<u64>,
+) -> Result<TrainSummary, TrainError> {
+    armo_train::train(&TrainJob { run, data, validation: &[], out, resume, stop_after }, &Quiet)
 }

@@ -4,9 +4,11 @@
 mod common;
 
 use armo_core::{Skeleton, Vec3};
-use armo_model::optim::{AdamW, AdamWSettings};
-use armo_model::train::ORDERING;
-use armo_model::{ArAe, Batch, DecodeOptions, Example, Pick, Search, reconstruct, train_step};
+use armo_model::{
+    AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, DecodeOptions, Example, ORDERING, Pick, Search,
+    reconstruct,
+};
+use armo_train::train_step;
 use burn::module::Module;
 use burn::tensor::Device;
 
@@ -31,7 +33,7 @@ fn star() -> Skeleton {
 
 #[test]
 fn tiny_model_memorises_four_skeletons() {
-    let config = common::tiny_model();
+    let config = ArAeConfig::tiny();
     let device = Device::flex().autodiff();
     device.seed(3);
     let skeletons = [chain(4, 0.2, 0.0), chain(6, 0.4, -0.3), chain(3, -0.3, 0.5), star()];

@@ -5,8 +5,8 @@
 
 mod common;
 
-use armo_model::data::TrainingData;
-use armo_model::train::{ORDERING, Quiet};
+use armo_model::ORDERING;
+use armo_train::TrainingData;
 
 fn losses(dir: &std::path::Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("log.csv"))
@@ -23,27 +23,27 @@ fn runs_resume_or_restart_from_any_kill_point() {
     let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let tmp = tempfile::tempdir().unwrap();
     let straight = tmp.path().join("straight");
-    armo_model::train(&run, &data, &[], &straight, false, None, &Quiet).unwrap();
+    common::train(&run, &data, &straight, false, None).unwrap();
 
     // Killed before its first checkpoint: config and some log rows, no checkpoint/.
     let early = tmp.path().join("early");
-    armo_model::train(&run, &data, &[], &early, false, Some(2), &Quiet).unwrap();
+    common::train(&run, &data, &early, false, Some(2)).unwrap();
     std::fs::remove_dir_all(early.join("checkpoint")).unwrap();
-    let resumed = armo_model::train(&run, &data, &[], &early, true, None, &Quiet).unwrap();
+    let resumed = common::train(&run, &data, &early, true, None).unwrap();
     assert_eq!(resumed.step, 4);
     assert_eq!(losses(&early), losses(&straight), "--resume starts such a run over from step 0");
     let restart = tmp.path().join("restart");
-    armo_model::train(&run, &data, &[], &restart, false, Some(2), &Quiet).unwrap();
+    common::train(&run, &data, &restart, false, Some(2)).unwrap();
     std::fs::remove_dir_all(restart.join("checkpoint")).unwrap();
-    assert_eq!(armo_model::train(&run, &data, &[], &restart, false, None, &Quiet).unwrap().step, 4);
+    assert_eq!(common::train(&run, &data, &restart, false, None).unwrap().step, 4);
 
     // Killed between the swap's two renames: only checkpoint.old/ (and a half-written .new).
     let swap = tmp.path().join("swap");
-    armo_model::train(&run, &data, &[], &swap, false, Some(2), &Quiet).unwrap();
+    common::train(&run, &data, &swap, false, Some(2)).unwrap();
     std::fs::rename(swap.join("checkpoint"), swap.join("checkpoint.old")).unwrap();
     std::fs::create_dir(swap.join("checkpoint.new")).unwrap();
     std::fs::write(swap.join("checkpoint.new/model.safetensors"), b"half").unwrap();
-    let resumed = armo_model::train(&run, &data, &[], &swap, true, None, &Quiet).unwrap();
+    let resumed = common::train(&run, &data, &swap, true, None).unwrap();
     assert_eq!(resumed.step, 4);
     assert_eq!(losses(&swap), losses(&straight), "resumed from the restored step-2 checkpoint");
     assert!(!swap.join("checkpoint.old").exists() && !swap.join("checkpoint.new").exists());

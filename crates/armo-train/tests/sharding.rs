@@ -3,10 +3,9 @@
 
 mod common;
 
-use armo_model::bench::bench_skeleton;
-use armo_model::optim::{AdamW, AdamWSettings};
-use armo_model::train::ORDERING;
-use armo_model::{ArAe, Batch, Example, train_step};
+use armo_model::{AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, Example, ORDERING};
+use armo_train::bench::bench_skeleton;
+use armo_train::train_step;
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::tensor::{Device, Tensor};
 
@@ -26,7 +25,7 @@ fn values(model: &ArAe) -> Vec<f32> {
 
 #[test]
 fn sharded_step_matches_one_pass() {
-    let config = common::tiny_model();
+    let config = ArAeConfig::tiny();
     let device = Device::flex().autodiff();
     // Different lengths, so the shards pad differently from the whole batch.
     let examples: Vec<Example> = [5, 9, 16, 7, 12]

@@ -1,0 +1,281 @@
+//! The training loop every armo network uses: deterministic batches, AdamW with warm-up + cosine
+//! and global-norm clipping, a sharded optimisation step, periodic validation, checkpoints with
+//! exact resume ([`crate::run_dir`]).
+
+use std::path::Path;
+use std::time::Instant;
+
+use armo_model::{AdamW, AdamWSettings, ArAe, Batch, DecodeOptions, load_weights};
+use burn::module::{Module, ModuleMapper, Param};
+use burn::optim::{GradientsAccumulator, GradientsParams};
+use burn::tensor::{Device, Tensor};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::TrainError;
+use crate::config::{RunConfig, TrainConfig};
+use crate::data::TrainingData;
+use crate::run_dir::{
+    RunDir, TrainState, append, load_checkpoint, record_validation, recover_checkpoint, save_checkpoint,
+    save_weights, truncate_logs, write_file, write_plot,
+};
+use crate::validation::{ValidationScore, ValidationSet, validate};
+
+/// Learning rate at `step` (1-based): linear warm-up, then cosine decay to the minimum.
+pub fn learning_rate(config: &TrainConfig, step: u64) -> f64 {
+    if step <= config.warmup_steps {
+        return config.learning_rate * step as f64 / config.warmup_steps.max(1) as f64;
+    }
+    let span = config.steps.saturating_sub(config.warmup_steps).max(1) as f64;
+    let t = ((step - config.warmup_steps) as f64 / span).min(1.0);
+    config.min_learning_rate
+        + 0.5 * (config.learning_rate - config.min_learning_rate) * (1.0 + (std::f64::consts::PI * t).cos())
+}
+
+/// Per-step progress for a progress bar.
+pub trait Progress {
+    fn start(&self, first_step: u64, last_step: u64);
+    fn step(&self, step: u64, loss: f64);
+    fn message(&self, text: &str);
+}
+
+/// A progress sink that ignores everything (tests, library use).
+pub struct Quiet;
+
+impl Progress for Quiet {
+    fn start(&self, _: u64, _: u64) {}
+    fn step(&self, _: u64, _: f64) {}
+    fn message(&self, _: &str) {}
+}
+
+/// What a finished (or paused) run reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainSummary {
+    pub step: u64,
+    pub seconds: f64,
+    pub tokens: u64,
+    pub last_loss: f64,
+    pub validation: Vec<ValidationScore>,
+}
+
+/// One call of [`train`]: what to train, on what, where, and how far.
+pub struct TrainJob<'a> {
+    pub run: &'a RunConfig,
+    pub data: &'a TrainingData,
+    pub validation: &'a [ValidationSet],
+    /// The run folder.
+    pub out: &'a Path,
+    /// Continue the run in `out` from its checkpoint (one killed before its first checkpoint
+    /// starts over); without, `out` must not hold a checkpointed run yet.
+    pub resume: bool,
+    /// End this call at this step (a checkpoint is written), so long runs can be split across
+    /// sessions.
+    pub stop_after: Option<u64>,
+}
+
+/// Trains (or resumes) the ArAE of `job.run` in `job.out`.
+pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, TrainError> {
+    let TrainJob { run, data, validation, out, resume, stop_after } = *job;
+    let dir = RunDir::new(out);
+    let device = Device::flex().autodiff();
+    let tc = &run.train;
+    let (mut model, mut optimizer, mut state) = open_run(&dir, run, resume, &device, progress)?;
+    let last = stop_after.unwrap_or(tc.steps).min(tc.steps);
+    progress.start(state.step, last);
+    let mut last_loss = f64::NAN;
+    let mut validation_scores = Vec::new();
+    let mut window = (Instant::now(), 0u64);
+    let session_start = Instant::now();
+    let seconds_before = state.seconds;
+    while state.step < last {
+        let step = state.step + 1;
+        let examples = data.batch(tc.seed, step, tc.batch_size);
+        let shards = Batch::shards(
+            &examples,
+            tc.parallel_shards,
+            run.model.vocab(),
+            run.model.frequency_bands,
+            &device,
+        );
+        let targets: usize = shards.iter().map(|s| s.target_count).sum();
+        let lr = learning_rate(tc, step);
+        let (updated, loss_value, grad_norm) = train_step(model, &mut optimizer, &shards, lr, tc.clip_norm);
+        model = updated;
+        if !loss_value.is_finite() {
+            return Err(TrainError::Diverged { step, loss: loss_value });
+        }
+        state.step = step;
+        state.tokens += targets as u64;
+        window.1 += targets as u64;
+        last_loss = loss_value;
+        progress.step(step, loss_value);
+        if step.is_multiple_of(tc.log_every) || step == last {
+            let rate = window.1 as f64 / window.0.elapsed().as_secs_f64().max(1e-9);
+            let seconds = seconds_before + session_start.elapsed().as_secs_f64();
+            append(
+                &dir.log(),
+                &format!("{step},{lr:.6e},{loss_value:.5},{grad_norm:.4},{rate:.1},{seconds:.1}\n"),
+            )?;
+            window = (Instant::now(), 0);
+        }
+        if step.is_multiple_of(tc.validate_every) || step == tc.steps {
+            validation_scores = validate(
+                &model.valid(),
+                &run.model,
+                validation,
+                &DecodeOptions::greedy(run.model.max_joints),
+            );
+            record_validation(&dir, step, &validation_scores, progress)?;
+        }
+        if step.is_multiple_of(tc.checkpoint_every) || step == last {
+            state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
+            save_checkpoint(&dir, &model, &optimizer, &state)?;
+        }
+    }
+    state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
+    if state.step == tc.steps {
+        save_weights(&model.valid(), &dir.weights())?;
+    }
+    write_plot(&dir)?;
+    Ok(TrainSummary {
+        step: state.step,
+        seconds: state.seconds,
+        tokens: state.tokens,
+        last_loss,
+        validation: validation_scores,
+    })
+}
+
+/// The model, optimizer and step a call of [`train`] starts from: the checkpoint in `dir` (whose
+/// config must be `run`) with `resume`, else a fresh model in a new run folder.
+fn open_run(
+    dir: &RunDir,
+    run: &RunConfig,
+    resume: bool,
+    device: &Device,
+    progress: &dyn Progress,
+) -> Result<(ArAe, AdamW, TrainState), TrainError> {
+    let tc = &run.train;
+    let settings =
+        AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
+    let out = &dir.root;
+    let started = dir.config().exists();
+    if started {
+        let saved = RunConfig::load(&dir.config())?;
+        if resume && (saved.model != run.model || saved.train != run.train || saved.data != run.data) {
+            return Err(TrainError::Config(format!(
+                "{}: the run was started with another config; resume with the same one",
+                dir.config().display()
+            )));
+        }
+    }
+    let has_checkpoint = started && recover_checkpoint(dir, progress)?;
+    if resume && has_checkpoint {
+        let (model, optimizer, state) = load_checkpoint(dir, run, settings, device)?;
+        truncate_logs(dir, state.step)?;
+        progress.message(&format!("resuming {} at step {}", out.display(), state.step));
+        Ok((model, optimizer, state))
+    } else {
+        if has_checkpoint {
+            return Err(TrainError::Config(format!(
+                "{} already holds a run: pass --resume to continue it, or choose another --out",
+                out.display()
+            )));
+        }
+        // Nothing to lose: a run killed before its first checkpoint starts again from step 0.
+        if started {
+            progress.message(&format!(
+                "{}: the run there stopped before its first checkpoint; starting it again",
+                out.display()
+            ));
+        }
+        std::fs::create_dir_all(out).map_err(|e| TrainError::io(out, e))?;
+        write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
+        write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
+        write_file(
+            &dir.validation_log(),
+            b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n",
+        )?;
+        device.seed(tc.seed);
+        let model = match &tc.init_from {
+            Some(from) => {
+                let from = RunDir::new(Path::new(from));
+                if RunConfig::load(&from.config())?.model != run.model {
+                    return Err(TrainError::Config(format!(
+                        "train.init_from {}: that run's model config differs from this one's",
+                        from.root.display()
+                    )));
+                }
+                let weights = from.latest_weights()?;
+                progress.message(&format!("starting from the weights of {}", weights.display()));
+                load_weights(&run.model, &weights, device)?
+            }
+            None => ArAe::new(&run.model, device),
+        };
+        Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
+    }
+}
+
+/// One optimisation step on a batch split into `shards`: returns the updated model, the mean
+/// loss over all their targets before the update, and the gradient norm before clipping.
+///
+/// With several shards each runs its forward and backward pass on its own thread, through its
+/// own copy of the parameters: burn's autodiff keeps graphs that share a tensor under one lock,
+/// so shards using the same parameters would run their backward passes one after another.
+pub fn train_step(
+    model: ArAe,
+    optimizer: &mut AdamW,
+    shards: &[Batch],
+    lr: f64,
+    clip_norm: f64,
+) -> (ArAe, f64, f64) {
+    let targets: usize = shards.iter().map(|s| s.target_count).sum();
+    let shard_step = |shard: &Batch| {
+        let replica = if shards.len() == 1 { model.clone() } else { own_leaves(model.clone()) };
+        let loss = replica.loss_sum(shard) / targets as f64;
+        let value = loss.clone().into_scalar::<f32>() as f64;
+        (value, GradientsParams::from_grads(loss.backward(), &replica))
+    };
+    let results: Vec<(f64, GradientsParams)> = shards.par_iter().map(shard_step).collect();
+    let mut accumulator = GradientsAccumulator::<ArAe>::new();
+    let mut loss_value = 0.0;
+    for (value, grads) in results {
+        loss_value += value;
+        accumulator.accumulate(&model, grads);
+    }
+    let (model, grad_norm) = optimizer.step(model, accumulator.grads(), lr, clip_norm);
+    (model, loss_value, grad_norm)
+}
+
+/// `model` with each parameter a fresh autodiff leaf (same `ParamId`, same values), so its
+/// graph shares no node with another copy's.
+fn own_leaves(model: ArAe) -> ArAe {
+    struct Detach;
+    impl ModuleMapper for Detach {
+        fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+            let (id, tensor, mapper) = param.consume();
+            Param::from_mapped_value(id, tensor.detach().require_grad(), mapper)
+        }
+    }
+    model.map(&mut Detach)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn warm_up_then_cosine_to_the_minimum() {
+        let config: TrainConfig = serde_json::from_value(serde_json::json!({
+            "seed": 0, "steps": 110, "batch_size": 1, "learning_rate": 1.0, "warmup_steps": 10,
+            "min_learning_rate": 0.1, "weight_decay": 0.0, "beta1": 0.9, "beta2": 0.99, "clip_norm": 1.0,
+            "log_every": 1, "validate_every": 1, "checkpoint_every": 1, "validation_skeletons": 0
+        }))
+        .unwrap();
+        assert!((learning_rate(&config, 5) - 0.5).abs() < 1e-12);
+        assert!((learning_rate(&config, 10) - 1.0).abs() < 1e-12);
+        assert!((learning_rate(&config, 60) - 0.55).abs() < 1e-12, "half way: the mean of max and min");
+        assert!((learning_rate(&config, 110) - 0.1).abs() < 1e-12);
+        assert!((learning_rate(&config, 500) - 0.1).abs() < 1e-12, "stays at the minimum");
+    }
+}
