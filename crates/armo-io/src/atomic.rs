@@ -111,12 +111,11 @@ fn move_aside(path: &Path) -> Result<TempPath, IoError> {
 fn undo(targets: &[PathBuf], backups: &mut [Option<TempPath>], renamed: usize) {
     for (k, path) in targets.iter().enumerate() {
         match backups.get_mut(k).and_then(Option::take) {
-            Some(backup) => {
-                if std::fs::rename(&backup, path).is_ok() {
-                    // The name is gone; keep the guard from deleting whatever reuses it.
-                    let _ = backup.keep();
-                }
+            // The backup's name is gone once renamed back; keep the guard from deleting it.
+            Some(backup) if std::fs::rename(&backup, path).is_ok() => {
+                let _ = backup.keep();
             }
+            Some(_) => {}
             None if k < renamed => {
                 let _ = std::fs::remove_file(path);
             }
