@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""PyTorch reference for `armo bench model`: the same ArAE (crates/armo-model/src/arae.rs and
+"""PyTorch reference for `armo bench model`: the same ArAE (crates/armo-nn/src/arae.rs and
 nn.rs), the same batch shape and the same AdamW step, timed the same way.
 
     python bench/pytorch_arae.py --config configs/arae-small.json --batch 16 --joints 32

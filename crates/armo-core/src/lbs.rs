@@ -1,7 +1,9 @@
 //! Linear blend skinning: posing a skeleton by per-joint rotations and deforming a mesh with its
-//! weights. Used by the deformation metric (SPEC §3), pose augmentation and the viewer.
+//! weights, and the random poses that pose augmentation and the deformation metric draw.
+//! Used by the deformation metric (protocol §3), pose augmentation and the viewer.
 
 use glam::{Affine3A, Quat, Vec3};
+use rand::RngExt;
 
 use crate::{Skeleton, Skin};
 
@@ -43,6 +45,21 @@ pub fn deform(positions: &[Vec3], skin: &Skin, transforms: &[Affine3A]) -> Vec<V
                 return v;
             }
             list.iter().map(|i| transforms[i.joint as usize].transform_point3(v) * i.weight).sum()
+        })
+        .collect()
+}
+
+/// One rotation per joint: an axis-angle vector with components uniform in ±`limit` radians.
+/// Also the online pose augmentation's draw (paper §5.1).
+pub fn random_rotations(rng: &mut impl rand::Rng, joints: usize, limit: f32) -> Vec<Quat> {
+    (0..joints)
+        .map(|_| {
+            let v = Vec3::new(
+                rng.random_range(-limit..=limit),
+                rng.random_range(-limit..=limit),
+                rng.random_range(-limit..=limit),
+            );
+            Quat::from_scaled_axis(v)
         })
         .collect()
 }

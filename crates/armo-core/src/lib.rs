@@ -1,6 +1,6 @@
 //! armo-core owns the data types every other armo crate speaks: [`Mesh`], [`Skeleton`], sparse
 //! [`Skin`] weights and the [`Model`] that bundles them, their validation with typed errors, the
-//! coordinate-space transforms of SPEC §1, and plain statistics about them ([`summary`]).
+//! coordinate-space transforms of protocol §1, and plain statistics about them ([`summary`]).
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 
@@ -15,7 +15,7 @@ mod union_find;
 
 pub use glam::Vec3;
 pub use mesh::{Mesh, MeshError, bounds_of};
-pub use model::{Model, ModelError, Rig};
+pub use model::{LabelledModel, Model, ModelError, Rig};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLERANCE, top_k_of};
 pub use space::Normalization;

@@ -26,6 +26,18 @@ pub enum ModelError {
     Skin(#[from] SkinError),
 }
 
+/// A model with what a data set knows of it: the one type for a labelled model, whether it
+/// comes from a manifest, a Parquet shard or the generator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LabelledModel {
+    pub id: String,
+    /// One of the eight categories' names (`armo_synth::Category::as_str`), or "other".
+    pub category: String,
+    /// Where it came from ("armo-synth fish", a source repository, a file).
+    pub source: String,
+    pub model: Model,
+}
+
 impl Model {
     pub fn unrigged(mesh: Mesh) -> Self {
         Self { mesh, rig: None }

@@ -1,16 +1,16 @@
 use armo_core::lbs::{deform, pose_transforms};
 use armo_core::{Mesh, Normalization, Skeleton, Skin};
-use glam::{Quat, Vec3};
+use glam::Quat;
+use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 
-/// Weights at or above this count as an influence (SPEC §3).
+/// Weights at or above this count as an influence (protocol §3).
 pub const INFLUENCE_THRESHOLD: f32 = 0.05;
 /// Number of fixed random poses of the deformation error (seeds 0..8).
 pub const POSES: u64 = 8;
 
-/// Skinning metrics of one model against its GT weights (SPEC §3).
+/// Skinning metrics of one model against its GT weights (protocol §3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct SkinMetrics {
     /// Mean over vertices of Σ_j |W − W*|.
@@ -26,22 +26,7 @@ pub struct SkinMetrics {
 /// Joint rotations of pose `seed`: for each joint in index order, an axis-angle vector with
 /// components uniform in ±45° (rand's `StdRng` seeded with `seed`).
 pub fn random_pose(joints: usize, seed: u64) -> Vec<Quat> {
-    random_rotations(&mut StdRng::seed_from_u64(seed), joints, std::f32::consts::FRAC_PI_4)
-}
-
-/// One rotation per joint: an axis-angle vector with components uniform in ±`limit` radians.
-/// Also the online pose augmentation's draw (paper §5.1).
-pub fn random_rotations(rng: &mut impl rand::Rng, joints: usize, limit: f32) -> Vec<Quat> {
-    (0..joints)
-        .map(|_| {
-            let v = Vec3::new(
-                rng.random_range(-limit..=limit),
-                rng.random_range(-limit..=limit),
-                rng.random_range(-limit..=limit),
-            );
-            Quat::from_scaled_axis(v)
-        })
-        .collect()
+    armo_core::lbs::random_rotations(&mut StdRng::seed_from_u64(seed), joints, std::f32::consts::FRAC_PI_4)
 }
 
 fn influence_set(skin: &Skin, v: usize) -> Vec<u32> {

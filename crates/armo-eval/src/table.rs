@@ -16,7 +16,7 @@ pub struct Row {
     pub error: Option<String>,
 }
 
-/// Per-category and overall means (SPEC §2.6: a plain mean over models; failures are counted in
+/// Per-category and overall means (protocol §2.6: a plain mean over models; failures are counted in
 /// their own column, never averaged in or dropped silently).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Table {
@@ -24,7 +24,7 @@ pub struct Table {
 }
 
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct Summary {
+pub struct CategoryMetrics {
     pub category: String,
     pub models: usize,
     pub failed: usize,
@@ -63,14 +63,15 @@ fn skin_fields(m: &SkinMetrics) -> Vec<f64> {
 }
 
 impl Table {
-    pub fn summaries(&self) -> Vec<Summary> {
+    pub fn summaries(&self) -> Vec<CategoryMetrics> {
         let mut by_category: BTreeMap<&str, Vec<&Row>> = BTreeMap::new();
         for row in &self.rows {
             by_category.entry(&row.category).or_default().push(row);
         }
-        let mut out: Vec<Summary> = by_category.into_iter().map(|(c, rows)| summarize(c, &rows)).collect();
+        let mut out: Vec<CategoryMetrics> =
+            by_category.into_iter().map(|(c, rows)| aggregate(c, &rows)).collect();
         let all: Vec<&Row> = self.rows.iter().collect();
-        out.push(summarize("overall", &all));
+        out.push(aggregate("overall", &all));
         out
     }
 
@@ -103,7 +104,7 @@ impl Table {
         s
     }
 
-    /// SPEC §3 figures per category, as Markdown.
+    /// protocol §3 figures per category, as Markdown.
     pub fn skin_markdown(&self) -> String {
         let mut s = String::from(
             "| category | ok / all | L1 | infl. prec. % | infl. rec. % | deform % | unweighted % |\n|---|---|---|---|---|---|---|\n",
@@ -130,10 +131,10 @@ impl Table {
     }
 }
 
-fn summarize(category: &str, rows: &[&Row]) -> Summary {
+fn aggregate(category: &str, rows: &[&Row]) -> CategoryMetrics {
     let skeletons: Vec<SkeletonMetrics> = rows.iter().filter_map(|r| r.skeleton).collect();
     let skins: Vec<SkinMetrics> = rows.iter().filter_map(|r| r.skin).collect();
-    Summary {
+    CategoryMetrics {
         category: category.to_string(),
         models: rows.len(),
         failed: rows.iter().filter(|r| r.error.is_some()).count(),

@@ -22,6 +22,9 @@ impl Format for Fbx {
     fn extensions(&self) -> &'static [&'static str] {
         &["fbx"]
     }
+    fn carries_rig(&self) -> bool {
+        true
+    }
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         let bytes = read_regular_file(path, limits.max_file_bytes)?;
         let opts = ufbx::LoadOpts {

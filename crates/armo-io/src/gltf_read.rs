@@ -1,6 +1,6 @@
 //! glTF 2.0 reading (`.gltf` with external or embedded buffers, `.glb`).
 //!
-//! Semantics (SPEC §5): every triangle primitive of the default scene, merged, in world space; a
+//! Semantics (protocol §5): every triangle primitive of the default scene, merged, in world space; a
 //! skinned primitive is placed by its skin, v' = Σ w_j · World(joint_j) · IBM_j · v, ignoring the
 //! mesh node's own transform. The skeleton is the union of `skins[].joints`; a joint's parent is
 //! its nearest ancestor node that is also a joint. Joint positions are the world translations of
@@ -29,6 +29,10 @@ impl Format for Gltf {
 
     fn extensions(&self) -> &'static [&'static str] {
         &["glb", "gltf"]
+    }
+
+    fn carries_rig(&self) -> bool {
+        true
     }
 
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {

@@ -1,4 +1,4 @@
-//! Rigged GLB writing, exactly as SPEC §5 says: one skinned mesh node at the scene root with an
+//! Rigged GLB writing, exactly as protocol §5 says: one skinned mesh node at the scene root with an
 //! identity transform, joint nodes as a hierarchy of local translations, `inverseBindMatrices` =
 //! inverse of each joint's world bind matrix (under one plain `armature` node), `JOINTS_0` as u8/u16, `WEIGHTS_0` as float with
 //! the top four influences renormalised, `POSITION` min/max set.

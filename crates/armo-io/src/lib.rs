@@ -8,7 +8,7 @@
 //!
 //! | format | read | write |
 //! |---|---|---|
-//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin | rigged GLB (SPEC §5) |
+//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin | rigged GLB (protocol §5) |
 //! | FBX binary and ASCII (`.fbx`) | mesh, skeleton, skin | – |
 //! | OBJ, PLY, STL | mesh | OBJ |
 //! | RigNet (`.txt` beside an `.obj`) | skeleton, skin | skeleton, skin (+ OBJ) |
@@ -49,6 +49,12 @@ pub trait Format: Sync {
     fn name(&self) -> &'static str;
     /// Lower-case file extensions without the dot.
     fn extensions(&self) -> &'static [&'static str];
+    /// Whether a file of this format can carry a skeleton and skin weights.
+    fn carries_rig(&self) -> bool;
+    /// Whether the file holds its own mesh (RigNet's rig text does not: its mesh is beside it).
+    fn holds_mesh(&self) -> bool {
+        true
+    }
     /// Reads `path`, reading no file larger than `limits` allow and building no larger mesh.
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError>;
     /// Writes `model` to `path` (atomically). Formats that cannot be written say so.
@@ -83,6 +89,26 @@ pub fn format_for(path: &Path) -> Result<&'static dyn Format, IoError> {
         .copied()
         .find(|f| f.extensions().contains(&ext.as_str()))
         .ok_or_else(|| IoError::UnknownFormat { path: path.to_owned(), extension: ext })
+}
+
+/// Whether `path` names a file armo reads a mesh from by itself (any format but RigNet text).
+pub fn is_mesh_file(path: &Path) -> bool {
+    format_for(path).is_ok_and(|f| f.holds_mesh())
+}
+
+/// Whether `path` names a self-contained rigged file (glTF, GLB, FBX).
+pub fn is_rigged_file(path: &Path) -> bool {
+    format_for(path).is_ok_and(|f| f.holds_mesh() && f.carries_rig())
+}
+
+/// The extensions of self-contained rigged formats, in the order [`formats`] lists them.
+pub fn rigged_extensions() -> Vec<&'static str> {
+    formats()
+        .iter()
+        .filter(|f| f.holds_mesh() && f.carries_rig())
+        .flat_map(|f| f.extensions())
+        .copied()
+        .collect()
 }
 
 /// Reads and validates any supported file under [`Limits::current`].

@@ -1,5 +1,5 @@
-//! The `manifest.csv` that describes a folder of rigged models (SPEC §6): one row per model with
-//! its file, category and counts.
+//! The `manifest.csv` that describes a folder of rigged models (protocol §6): one row per model with
+//! its file, category and counts. Read and written here, so every tool agrees on its columns.
 
 use std::path::{Path, PathBuf};
 
@@ -48,6 +48,39 @@ impl Manifest {
             .collect::<Result<Vec<ManifestEntry>, _>>()
             .map_err(|e| IoError::parse(&csv_path, "manifest CSV", e))?;
         Ok(Self { dir, entries })
+    }
+
+    /// Writes `DIR/manifest.csv` atomically (a `split` column only when every entry has one).
+    pub fn write(&self) -> Result<(), IoError> {
+        let path = self.dir.join("manifest.csv");
+        let with_split = !self.entries.is_empty() && self.entries.iter().all(|e| e.split.is_some());
+        let mut writer = csv::Writer::from_writer(Vec::new());
+        let mut header =
+            vec!["id", "file", "category", "vertices", "triangles", "joints", "license", "notes"];
+        if with_split {
+            header.push("split");
+        }
+        let fail = |e: csv::Error| IoError::io(&path, std::io::Error::other(e));
+        writer.write_record(&header).map_err(fail)?;
+        for e in &self.entries {
+            let mut row = vec![
+                e.id.clone(),
+                e.file.clone(),
+                e.category.clone(),
+                e.vertices.to_string(),
+                e.triangles.to_string(),
+                e.joints.to_string(),
+                e.license.clone(),
+                e.notes.clone(),
+            ];
+            if with_split {
+                row.push(e.split.clone().unwrap_or_default());
+            }
+            writer.write_record(&row).map_err(fail)?;
+        }
+        let bytes =
+            writer.into_inner().map_err(|e| IoError::io(&path, std::io::Error::other(e.to_string())))?;
+        crate::write_atomic(&path, |w| w.write_all(&bytes))
     }
 
     pub fn path_of(&self, entry: &ManifestEntry) -> PathBuf {
@@ -114,5 +147,21 @@ mod tests {
         let after: Vec<_> =
             grown.entries.iter().filter(|e| e.category == "animal").map(|e| e.split.clone()).collect();
         assert_eq!(before, after);
+    }
+
+    #[test]
+    fn written_manifests_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut entries = vec![entry("a,1", "animal", None), entry("b", "plant", None)];
+        entries[0].notes = "quoted, \"really\"".into();
+        let mut m = Manifest { dir: dir.path().to_owned(), entries };
+        m.write().unwrap();
+        let back = Manifest::read(dir.path()).unwrap();
+        assert_eq!(back.entries[0].notes, m.entries[0].notes);
+        assert!(back.entries.iter().all(|e| e.split.is_none()));
+        m.assign_missing_splits();
+        m.write().unwrap();
+        let back = Manifest::read(dir.path()).unwrap();
+        assert_eq!(back.entries[1].split, m.entries[1].split);
     }
 }

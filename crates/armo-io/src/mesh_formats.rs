@@ -23,6 +23,9 @@ impl Format for Obj {
     fn extensions(&self) -> &'static [&'static str] {
         &["obj"]
     }
+    fn carries_rig(&self) -> bool {
+        false
+    }
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         let bytes = read_regular_file(path, limits.max_file_bytes)?;
         let mesh = parse_obj(bytes.as_slice(), limits).map_err(|m| IoError::parse(path, "OBJ", m))?;
@@ -102,6 +105,9 @@ impl Format for Ply {
     fn extensions(&self) -> &'static [&'static str] {
         &["ply"]
     }
+    fn carries_rig(&self) -> bool {
+        false
+    }
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         use ply_rs_bw::{parser::Parser, ply::DefaultElement, ply::Property};
         let fail = |m: String| IoError::parse(path, "PLY", m);
@@ -145,6 +151,9 @@ impl Format for Stl {
     }
     fn extensions(&self) -> &'static [&'static str] {
         &["stl"]
+    }
+    fn carries_rig(&self) -> bool {
+        false
     }
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         let bytes = read_regular_file(path, limits.max_file_bytes)?;

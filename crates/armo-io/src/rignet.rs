@@ -39,6 +39,12 @@ impl Format for RigNet {
     fn extensions(&self) -> &'static [&'static str] {
         &["txt"]
     }
+    fn carries_rig(&self) -> bool {
+        true
+    }
+    fn holds_mesh(&self) -> bool {
+        false
+    }
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         let bytes = read_regular_file(path, limits.max_file_bytes)?;
         let text =

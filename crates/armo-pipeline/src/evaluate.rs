@@ -4,11 +4,11 @@ use anyhow::{Context, Result, anyhow, bail};
 use armo_core::Model;
 use armo_eval::{Row, Table, skeleton_metrics, skin_metrics};
 use armo_io::manifest::{Manifest, ManifestEntry};
-use armo_rig::SkeletonMethod;
+use armo_skeleton::SkeletonMethod;
 use armo_skin::SkinningMethod;
 use rayon::prelude::*;
 
-/// The ground-truth models: a folder with `manifest.csv` (SPEC §6), or any folder of rigged
+/// The ground-truth models: a folder with `manifest.csv` (protocol §6), or any folder of rigged
 /// files (category "uncategorized").
 pub struct GroundTruth {
     pub manifest: Manifest,
@@ -43,7 +43,7 @@ fn scan(dir: &Path) -> Result<Manifest> {
             let path = entry?.path();
             if path.is_dir() {
                 stack.push(path);
-            } else if matches!(path.extension().and_then(|e| e.to_str()), Some("glb" | "gltf" | "fbx")) {
+            } else if armo_io::is_rigged_file(&path) {
                 files.push(path);
             }
         }
@@ -73,7 +73,7 @@ pub enum EvalSource<'a> {
 fn prediction_path(dir: &Path, entry: &ManifestEntry) -> Option<PathBuf> {
     let rel = Path::new(&entry.file);
     let mut candidates: Vec<PathBuf> =
-        ["glb", "gltf", "fbx"].iter().map(|ext| dir.join(rel).with_extension(ext)).collect();
+        armo_io::rigged_extensions().iter().map(|ext| dir.join(rel).with_extension(ext)).collect();
     candidates.push(dir.join(format!("{}_rig.txt", entry.id)));
     candidates.push(dir.join(rel.with_extension("txt")));
     candidates.into_iter().find(|c| c.is_file())

@@ -9,11 +9,11 @@ mod methods;
 
 use anyhow::Result;
 use armo_core::{Mesh, Model, Rig};
-use armo_rig::SkeletonMethod;
+use armo_skeleton::SkeletonMethod;
 use armo_skin::SkinningMethod;
 
 pub use evaluate::{EvalSource, GroundTruth, evaluate};
-pub use methods::{SKELETON_METHODS, SKINNING_METHODS, SkinningOptions, skeleton_method, skinning_method};
+pub use methods::{SkinningOptions, skeleton_method, skeleton_methods, skinning_method, skinning_methods};
 
 /// A rigged copy of `mesh`: a skeleton from `skeleton`, weights from `skinning`.
 pub fn rig(mesh: &Mesh, skeleton: &dyn SkeletonMethod, skinning: &dyn SkinningMethod) -> Result<Model> {

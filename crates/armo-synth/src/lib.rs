@@ -13,14 +13,14 @@ mod blueprint;
 mod categories;
 mod mesher;
 
-use armo_core::{Model, Rig};
+use armo_core::{LabelledModel, Model, Rig};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 
 pub use blueprint::{Blueprint, Part, Shape};
 
-/// The paper's eight categories (SPEC §6).
+/// The paper's eight categories (protocol §6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Category {
@@ -71,7 +71,7 @@ pub struct SynthConfig {
     /// Surface-nets cells along the longest side are drawn from this range (sets the triangle
     /// count: about 1k to 40k).
     pub resolution: (usize, usize),
-    /// Joints are capped here (SPEC §4: at most 100).
+    /// Joints are capped here (protocol §4: at most 100).
     pub max_joints: usize,
 }
 
@@ -89,6 +89,18 @@ pub struct Sample {
     /// What the builder made (e.g. "octopus", "tree").
     pub kind: &'static str,
     pub model: Model,
+}
+
+impl Sample {
+    /// The sample as a labelled model (category by name, source "armo-synth KIND").
+    pub fn labelled(self) -> LabelledModel {
+        LabelledModel {
+            id: self.id,
+            category: self.category.as_str().to_string(),
+            source: format!("armo-synth {}", self.kind),
+            model: self.model,
+        }
+    }
 }
 
 /// The sample of `category` for `seed`: the same inputs always give the same sample.
@@ -131,6 +143,14 @@ fn sample_rng(category: Category, seed: u64) -> StdRng {
 
 /// An endless stream of samples, cycling through `categories` (class-balanced), seeds counting
 /// up from `first_seed`.
+/// The category and seed of sample `index` of a class-balanced stream over `categories`: they
+/// take turns, and each category's seeds count 0, 1, 2, … The one convention of [`SampleStream`]
+/// and `armo synth`, so the same first index gives the same samples in both.
+pub fn stream_position(categories: &[Category], index: u64) -> (Category, u64) {
+    let n = categories.len() as u64;
+    (categories[(index % n) as usize], index / n)
+}
+
 pub struct SampleStream {
     categories: Vec<Category>,
     next: u64,
@@ -148,10 +168,8 @@ impl Iterator for SampleStream {
     type Item = Sample;
 
     fn next(&mut self) -> Option<Sample> {
-        let n = self.categories.len() as u64;
-        let category = self.categories[(self.next % n) as usize];
-        let sample = generate(category, self.next / n, &self.config);
+        let (category, seed) = stream_position(&self.categories, self.next);
         self.next += 1;
-        Some(sample)
+        Some(generate(category, seed, &self.config))
     }
 }

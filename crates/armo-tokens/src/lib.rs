@@ -1,4 +1,4 @@
-//! armo-tokens owns the skeleton token language of SPEC §4 (the paper's `[P1,J1,…,Pk,Jk]`):
+//! armo-tokens owns the skeleton token language of protocol §4 (the paper's `[P1,J1,…,Pk,Jk]`):
 //! 256-bin quantisation of model-space coordinates, the joint [`Ordering`]s, [`tokenize`] and
 //! [`detokenize`], which snaps each parent triple to its nearest earlier joint and repairs or
 //! rejects malformed sequences with a reason, never a panic.

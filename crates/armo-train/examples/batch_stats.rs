@@ -5,14 +5,14 @@
 
 use std::time::Instant;
 
-use armo_model::ORDERING;
+use armo_nn::ORDERING;
 use armo_train::RunConfig;
-use armo_train::TrainingData;
+use armo_train::TrainingSet;
 
 fn main() {
     let path = std::path::PathBuf::from(std::env::args().nth(1).expect("CONFIG"));
     let run = RunConfig::load(&path).unwrap();
-    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let (mut real, mut padded, mut seconds) = (0usize, 0usize, 0.0);
     let steps = 50;
     for step in 1..=steps {

@@ -3,10 +3,10 @@
 //!
 //!     cargo run --release -p armo-train --example latent_use -- RUN_DIR
 
-use armo_model::ORDERING;
-use armo_model::{Batch, load_weights};
+use armo_nn::ORDERING;
+use armo_nn::{Batch, load_weights};
 use armo_train::RunConfig;
-use armo_train::TrainingData;
+use armo_train::TrainingSet;
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Device, Tensor};
 
@@ -15,7 +15,7 @@ fn main() {
     let run = RunConfig::load(&dir.join("config.json")).unwrap();
     let device = Device::flex();
     let model = load_weights(&run.model, &dir.join("checkpoint/model.safetensors"), &device).unwrap();
-    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let examples = data.batch(99, 1, 32);
     let batch = Batch::new(&examples, run.model.vocab(), run.model.frequency_bands, &device);
     let latent = model.encode(batch.features.clone(), batch.padding.clone());

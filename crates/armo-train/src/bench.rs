@@ -8,7 +8,7 @@ use armo_core::{Skeleton, Vec3};
 use burn::module::Module;
 use burn::tensor::Device;
 
-use armo_model::{AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, DecodeOptions, Example, ORDERING, decode};
+use armo_nn::{AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, DecodeOptions, Example, ORDERING, decode};
 
 use crate::train::train_step;
 

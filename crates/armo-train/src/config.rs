@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use armo_model::ArAeConfig;
+use armo_nn::ArAeConfig;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;

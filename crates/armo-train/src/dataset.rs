@@ -1,13 +1,13 @@
 //! Real rigged models for training and evaluation, from a folder with a `manifest.csv` (its
 //! split column, or a 20:1 split per category where it has none) or from Parquet shards written
-//! by `armo synth --format parquet` / armo-data (all used for training).
+//! by `armo synth --format parquet` / armo-dataset (all used for training).
 
 use std::path::{Path, PathBuf};
 
 use armo_io::manifest::Manifest;
 
 use crate::TrainError;
-use crate::data::RealModel;
+use armo_core::LabelledModel;
 
 /// Rigged models of `path` split into (train, test); models without a skeleton are skipped
 /// and named in the returned notes.
@@ -15,9 +15,10 @@ pub fn load_real(path: &Path) -> Result<RealSplit, TrainError> {
     let mut split = RealSplit::default();
     if let Some(shards) = parquet_shards(path)? {
         for shard in shards {
-            let records = armo_data::read_parquet(&shard).map_err(|e| TrainError::Config(e.to_string()))?;
+            let records =
+                armo_dataset::read_parquet(&shard).map_err(|e| TrainError::Config(e.to_string()))?;
             for r in records.into_iter().filter(|r| r.model.rig.is_some()) {
-                split.train.push(RealModel { id: r.id, category: r.category, model: r.model });
+                split.train.push(r);
             }
         }
         return Ok(split);
@@ -33,7 +34,12 @@ pub fn load_real(path: &Path) -> Result<RealSplit, TrainError> {
             split.skipped.push(format!("{}: no skeleton", file.display()));
             continue;
         }
-        let real = RealModel { id: entry.id.clone(), category: entry.category.clone(), model };
+        let real = LabelledModel {
+            id: entry.id.clone(),
+            category: entry.category.clone(),
+            source: entry.file.clone(),
+            model,
+        };
         if entry.split.as_deref() == Some("test") { split.test.push(real) } else { split.train.push(real) }
     }
     Ok(split)
@@ -42,8 +48,8 @@ pub fn load_real(path: &Path) -> Result<RealSplit, TrainError> {
 /// Real models by split, and what was skipped and why.
 #[derive(Default)]
 pub struct RealSplit {
-    pub train: Vec<RealModel>,
-    pub test: Vec<RealModel>,
+    pub train: Vec<LabelledModel>,
+    pub test: Vec<LabelledModel>,
     pub skipped: Vec<String>,
 }
 

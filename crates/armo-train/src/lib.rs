@@ -1,26 +1,26 @@
 //! armo-train owns how armo's networks are trained: the run config and its checks ([`config`]),
 //! the training data — generated skeletons and real rigged models, class-balanced and posed — and
-//! the held-out sets ([`data`], [`dataset`] loads real models from a manifest or Parquet shards),
+//! the held-out sets ([`training_set`], [`dataset`] loads real models from a manifest or Parquet shards),
 //! the run folder with its durable, resumable checkpoints, logs and plot ([`run_dir`]), the
 //! sharded optimisation step and the loop ([`train`]), validation that decodes held-out skeletons
 //! and scores them ([`validation`]), and the training benchmark ([`bench`]).
 //!
-//! Networks, the optimiser and decoding are armo-model's; this crate drives them.
+//! Networks, the optimiser and decoding are armo-nn's; this crate drives them.
 
 pub mod bench;
 pub mod config;
-pub mod data;
 pub mod dataset;
 pub mod run_dir;
 pub mod train;
+pub mod training_set;
 pub mod validation;
 
 use std::path::{Path, PathBuf};
 
 pub use config::{DataConfig, RunConfig, TrainConfig};
-pub use data::{HeldOut, RealModel, TrainingData, held_out_real};
 pub use run_dir::{RunDir, load_run};
 pub use train::{Progress, Quiet, TrainJob, TrainSummary, learning_rate, train, train_step};
+pub use training_set::{HeldOut, TrainingSet, held_out_real};
 pub use validation::{Reconstruction, ValidationScore, ValidationSet, validate};
 
 /// What can go wrong training or loading a run.
@@ -35,7 +35,7 @@ pub enum TrainError {
     #[error("training diverged at step {step}: loss {loss}")]
     Diverged { step: u64, loss: f64 },
     #[error(transparent)]
-    Network(#[from] armo_model::NetworkError),
+    Network(#[from] armo_nn::NetworkError),
     #[error(transparent)]
     File(#[from] armo_io::IoError),
 }

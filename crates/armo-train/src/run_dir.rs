@@ -6,7 +6,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use armo_model::{AdamW, AdamWSettings, ArAe, load_weights, weights_bytes};
+use armo_nn::{AdamW, AdamWSettings, ArAe, load_weights, weights_bytes};
 use burn::module::Module;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};

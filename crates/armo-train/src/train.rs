@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use armo_model::{AdamW, AdamWSettings, ArAe, Batch, DecodeOptions, load_weights};
+use armo_nn::{AdamW, AdamWSettings, ArAe, Batch, DecodeOptions, load_weights};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::optim::{GradientsAccumulator, GradientsParams};
 use burn::tensor::{Device, Tensor};
@@ -14,11 +14,11 @@ use serde::Serialize;
 
 use crate::TrainError;
 use crate::config::{RunConfig, TrainConfig};
-use crate::data::TrainingData;
 use crate::run_dir::{
     RunDir, TrainState, append, load_checkpoint, record_validation, recover_checkpoint, save_checkpoint,
     save_weights, truncate_logs, write_file, write_plot,
 };
+use crate::training_set::TrainingSet;
 use crate::validation::{ValidationScore, ValidationSet, validate};
 
 /// Learning rate at `step` (1-based): linear warm-up, then cosine decay to the minimum.
@@ -61,7 +61,7 @@ pub struct TrainSummary {
 /// One call of [`train`]: what to train, on what, where, and how far.
 pub struct TrainJob<'a> {
     pub run: &'a RunConfig,
-    pub data: &'a TrainingData,
+    pub data: &'a TrainingSet,
     pub validation: &'a [ValidationSet],
     /// The run folder.
     pub out: &'a Path,

@@ -2,13 +2,13 @@
 //! scored by CD-J2J in evaluation space (cross-entropy alone does not track skeleton quality).
 
 use armo_core::{Normalization, Skeleton};
-use armo_model::{ArAe, ArAeConfig, DecodeOptions, Example, ORDERING, reconstruct};
+use armo_nn::{ArAe, ArAeConfig, DecodeOptions, Example, ORDERING, reconstruct};
 use armo_tokens::{Strictness, detokenize};
 use burn::tensor::Device;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::data::HeldOut;
+use crate::training_set::HeldOut;
 
 /// A named set of validation skeletons in model space.
 pub struct ValidationSet {
@@ -21,7 +21,7 @@ pub struct ValidationSet {
 pub struct ValidationScore {
     pub set: String,
     pub skeletons: usize,
-    /// Mean CD-J2J of the reconstructions, evaluation space ×100 (SPEC §2).
+    /// Mean CD-J2J of the reconstructions, evaluation space ×100 (protocol §2).
     pub cd_j2j: f64,
     pub cd_j2j_median: f64,
     /// Share of skeletons whose tokens came back exactly.

@@ -1,8 +1,8 @@
 //! A tiny run for tests: trains in seconds on two cores.
 
-use armo_model::ArAeConfig;
+use armo_nn::ArAeConfig;
 use armo_train::{
-    DataConfig, Quiet, RunConfig, TrainConfig, TrainError, TrainJob, TrainSummary, TrainingData,
+    DataConfig, Quiet, RunConfig, TrainConfig, TrainError, TrainJob, TrainSummary, TrainingSet,
 };
 
 #[allow(dead_code)]
@@ -56,7 +56,7 @@ pub fn parameters(config: &ArAeConfig, weights: &std::path::Path) -> Vec<(String
             self.0.push((self.1.join("."), param.val().into_data().try_to_vec().unwrap()));
         }
     }
-    let model = armo_model::load_weights(config, weights, &burn::tensor::Device::flex()).unwrap();
+    let model = armo_nn::load_weights(config, weights, &burn::tensor::Device::flex()).unwrap();
     let mut out = Vec::new();
     burn::module::Module::visit(&model, &mut Collect(&mut out, Vec::new()));
     out
@@ -66,7 +66,7 @@ pub fn parameters(config: &ArAeConfig, weights: &std::path::Path) -> Vec<(String
 #[allow(dead_code)]
 pub fn train(
     run: &RunConfig,
-    data: &TrainingData,
+    data: &TrainingSet,
     out: &std::path::Path,
     resume: bool,
     stop_after: Option<u64>,

@@ -5,8 +5,8 @@
 
 mod common;
 
-use armo_model::ORDERING;
-use armo_train::TrainingData;
+use armo_nn::ORDERING;
+use armo_train::TrainingSet;
 
 fn losses(dir: &std::path::Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("log.csv"))
@@ -20,7 +20,7 @@ fn losses(dir: &std::path::Path) -> Vec<String> {
 #[test]
 fn runs_resume_or_restart_from_any_kill_point() {
     let run = common::tiny_run(4);
-    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let tmp = tempfile::tempdir().unwrap();
     let straight = tmp.path().join("straight");
     common::train(&run, &data, &straight, false, None).unwrap();

@@ -4,7 +4,7 @@
 mod common;
 
 use armo_core::{Skeleton, Vec3};
-use armo_model::{
+use armo_nn::{
     AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, DecodeOptions, Example, ORDERING, Pick, Search,
     reconstruct,
 };

@@ -3,8 +3,8 @@
 
 mod common;
 
-use armo_model::ORDERING;
-use armo_train::TrainingData;
+use armo_nn::ORDERING;
+use armo_train::TrainingSet;
 
 fn losses(dir: &std::path::Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("log.csv"))
@@ -18,7 +18,7 @@ fn losses(dir: &std::path::Path) -> Vec<String> {
 #[test]
 fn resumed_run_matches_uninterrupted_run() {
     let run = common::tiny_run(6);
-    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let tmp = tempfile::tempdir().unwrap();
     let (straight, split) = (tmp.path().join("straight"), tmp.path().join("split"));
 

@@ -3,7 +3,7 @@
 
 mod common;
 
-use armo_model::{AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, Example, ORDERING};
+use armo_nn::{AdamW, AdamWSettings, ArAe, ArAeConfig, Batch, Example, ORDERING};
 use armo_train::bench::bench_skeleton;
 use armo_train::train_step;
 use burn::module::{Module, ModuleVisitor, Param};

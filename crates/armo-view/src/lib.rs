@@ -1,6 +1,6 @@
 //! armo-view owns `armo view`: an HTTP server bound to 127.0.0.1 that serves one model as GLB
 //! (a `.glb` as it is, keeping its animations; anything else written by armo-io) and a page built on a vendored three.js
-//! (`assets/three`, no CDN) where the user orbits the model, clicks a joint to see its weights
+//! (`vendor/three`, no CDN) where the user orbits the model, clicks a joint to see its weights
 //! as a heat map, rotates joints to try the deformation and plays the file's animations.
 //!
 //! The page reports what it loaded in `#status` (`data-bones`, `data-nonblank`), which the
@@ -37,27 +37,27 @@ pub const MAX_CONNECTIONS: usize = 64;
 /// Static files of the page: (URL path, content type, bytes).
 const ASSETS: &[(&str, &str, &[u8])] = &[
     ("/", "text/html; charset=utf-8", include_bytes!("../assets/index.html")),
-    ("/three/build/three.module.js", JS, include_bytes!("../assets/three/build/three.module.js")),
-    ("/three/build/three.core.js", JS, include_bytes!("../assets/three/build/three.core.js")),
+    ("/three/build/three.module.js", JS, include_bytes!("../vendor/three/build/three.module.js")),
+    ("/three/build/three.core.js", JS, include_bytes!("../vendor/three/build/three.core.js")),
     (
         "/three/examples/jsm/loaders/GLTFLoader.js",
         JS,
-        include_bytes!("../assets/three/examples/jsm/loaders/GLTFLoader.js"),
+        include_bytes!("../vendor/three/examples/jsm/loaders/GLTFLoader.js"),
     ),
     (
         "/three/examples/jsm/utils/BufferGeometryUtils.js",
         JS,
-        include_bytes!("../assets/three/examples/jsm/utils/BufferGeometryUtils.js"),
+        include_bytes!("../vendor/three/examples/jsm/utils/BufferGeometryUtils.js"),
     ),
     (
         "/three/examples/jsm/utils/SkeletonUtils.js",
         JS,
-        include_bytes!("../assets/three/examples/jsm/utils/SkeletonUtils.js"),
+        include_bytes!("../vendor/three/examples/jsm/utils/SkeletonUtils.js"),
     ),
     (
         "/three/examples/jsm/controls/OrbitControls.js",
         JS,
-        include_bytes!("../assets/three/examples/jsm/controls/OrbitControls.js"),
+        include_bytes!("../vendor/three/examples/jsm/controls/OrbitControls.js"),
     ),
 ];
 const JS: &str = "text/javascript; charset=utf-8";

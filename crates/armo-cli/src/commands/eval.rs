@@ -2,10 +2,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use armo_model::{DecodeOptions, ORDERING, Pick, Search};
+use armo_nn::{DecodeOptions, ORDERING, Pick, Search};
 use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
 use armo_train::dataset::load_real;
-use armo_train::{TrainingData, ValidationSet, held_out_real, load_run, validate};
+use armo_train::{TrainingSet, ValidationSet, held_out_real, load_run, validate};
 
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
 ///
@@ -35,10 +35,10 @@ pub struct Args {
     #[arg(long, conflicts_with = "method")]
     pred: Option<PathBuf>,
     /// Run this skeleton method on each GT mesh instead of reading predictions.
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKELETON_METHODS))]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skeleton_methods()))]
     method: Option<String>,
-    /// Run this skinning method on each GT mesh with its GT skeleton and report SPEC §3 figures.
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
+    /// Run this skinning method on each GT mesh with its GT skeleton and report protocol §3 figures.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     skin_method: Option<String>,
     #[command(flatten)]
     gvb: super::GvbArgs,
@@ -99,10 +99,10 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
     if table.rows.iter().any(|r| r.skeleton.is_some()) {
-        println!("Skeleton (SPEC §2, %):\n\n{}", table.skeleton_markdown());
+        println!("Skeleton (protocol §2, %):\n\n{}", table.skeleton_markdown());
     }
     if table.rows.iter().any(|r| r.skin.is_some()) {
-        println!("Skinning (SPEC §3):\n\n{}", table.skin_markdown());
+        println!("Skinning (protocol §3):\n\n{}", table.skin_markdown());
     }
     let failed: Vec<_> = table.rows.iter().filter(|r| r.error.is_some()).collect();
     for r in &failed {
@@ -126,7 +126,7 @@ fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
         None => Vec::new(),
     };
     let real = held_out_real(&test, args.poses, run.data.pose_max_degrees, run.model.max_joints);
-    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
+    let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let sets = [
         ValidationSet { name: "generated".into(), skeletons: data.generated_validation(args.generated) },
         ValidationSet { name: format!("real ({} test models)", test.len()), skeletons: real },

@@ -24,19 +24,14 @@ pub struct Args {
     output: Option<PathBuf>,
     /// How the skeleton is found. geometric: voxels and a geodesic level-set graph (no
     /// learning, any shape).
-    #[arg(long, default_value = "geometric", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKELETON_METHODS))]
+    #[arg(long, default_value = armo_pipeline::skeleton_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skeleton_methods()))]
     method: String,
     /// How skin weights are computed. gvb: Geodesic Voxel Binding (what Maya does);
     /// inverse-distance and nearest-bone are simpler baselines.
-    #[arg(long, default_value = "gvb", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
+    #[arg(long, default_value = armo_pipeline::skinning_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     skinning: String,
     #[command(flatten)]
     gvb: super::GvbArgs,
-}
-
-fn is_mesh(path: &Path) -> bool {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    matches!(ext.as_deref(), Some("obj" | "glb" | "gltf" | "fbx" | "ply" | "stl"))
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -65,7 +60,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut inputs: Vec<PathBuf> = std::fs::read_dir(&args.input)
         .with_context(|| format!("{}: cannot list", args.input.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file() && is_mesh(p))
+        .filter(|p| p.is_file() && armo_io::is_mesh_file(p))
         .collect();
     inputs.sort();
     if inputs.is_empty() {

@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(short, long)]
     output: PathBuf,
     /// gvb (Geodesic Voxel Binding), inverse-distance or nearest-bone.
-    #[arg(long, default_value = "gvb", value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::SKINNING_METHODS))]
+    #[arg(long, default_value = armo_pipeline::skinning_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     method: String,
     #[command(flatten)]
     gvb: super::GvbArgs,

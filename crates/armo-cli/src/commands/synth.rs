@@ -1,8 +1,8 @@
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
-use armo_synth::{Category, SynthConfig, generate};
+use armo_io::manifest::{Manifest, ManifestEntry};
+use armo_synth::{Category, SynthConfig, generate, stream_position};
 use rayon::prelude::*;
 
 /// Generate procedural rigged shapes (mesh, skeleton, exact skin weights) for training and tests.
@@ -22,14 +22,16 @@ pub struct Args {
     /// How many models.
     #[arg(long, default_value_t = 16)]
     count: usize,
-    /// First seed; model k uses seed + k.
+    /// Where in the generator's class-balanced stream to start: model k is sample seed + k of
+    /// the stream (categories take turns, each counting its own seeds), as
+    /// `armo_synth::SampleStream` gives them.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Output folder (created if needed).
     #[arg(long)]
     out: PathBuf,
     /// glb: one file per model plus manifest.csv. parquet: shards of up to 1000 models,
-    /// DIR/synth-00000.parquet, … (schema in the armo-data crate), for training at scale.
+    /// DIR/synth-00000.parquet, … (schema in the armo-dataset crate), for training at scale.
     #[arg(long, default_value = "glb", value_parser = ["glb", "parquet"])]
     format: String,
 }
@@ -42,22 +44,17 @@ fn write_parquet_shards(args: &Args, categories: &[Category], config: &SynthConf
     let shards = args.count.div_ceil(SHARD);
     for shard in 0..shards {
         let range = shard * SHARD..((shard + 1) * SHARD).min(args.count);
-        let records: Vec<armo_data::Record> = range
+        let records: Vec<armo_core::LabelledModel> = range
             .into_par_iter()
             .map(|k| {
-                let category = categories[k % categories.len()];
-                let sample = generate(category, args.seed + k as u64, config);
+                let (category, seed) = stream_position(categories, args.seed + k as u64);
+                let sample = generate(category, seed, config);
                 bar.inc(1);
-                armo_data::Record {
-                    id: sample.id,
-                    category: category.as_str().to_string(),
-                    source: format!("armo-synth {}", sample.kind),
-                    model: sample.model,
-                }
+                sample.labelled()
             })
             .collect();
         let path = args.out.join(format!("synth-{shard:05}.parquet"));
-        armo_data::write_parquet(&path, &records, 64)?;
+        armo_dataset::write_parquet(&path, &records, 64)?;
     }
     bar.finish_and_clear();
     eprintln!("wrote {} models in {shards} Parquet shards to {}", args.count, args.out.display());
@@ -78,35 +75,33 @@ pub fn run(args: Args) -> Result<()> {
         return write_parquet_shards(&args, &categories, &config);
     }
     let bar = super::progress(args.count, "generating");
-    let rows: Vec<Result<String>> = (0..args.count)
+    let rows: Vec<Result<ManifestEntry>> = (0..args.count)
         .into_par_iter()
         .map(|k| {
-            let category = categories[k % categories.len()];
-            let sample = generate(category, args.seed + k as u64, &config);
+            let (category, seed) = stream_position(&categories, args.seed + k as u64);
+            let sample = generate(category, seed, &config);
             let file = format!("{}/{}.glb", category.as_str(), sample.id);
             let path = args.out.join(&file);
             std::fs::create_dir_all(path.parent().expect("has a folder"))
                 .with_context(|| format!("{}: cannot create", path.display()))?;
             armo_io::write_model(&sample.model, &path)?;
             bar.inc(1);
-            let joints = sample.model.skeleton().map_or(0, |s| s.len());
-            Ok(format!(
-                "{},{file},{},{},{},{joints},generated,armo-synth {}\n",
-                sample.id,
-                category.as_str(),
-                sample.model.mesh.vertex_count(),
-                sample.model.mesh.triangles.len(),
-                sample.kind
-            ))
+            Ok(ManifestEntry {
+                id: sample.id.clone(),
+                file,
+                category: category.as_str().to_string(),
+                vertices: sample.model.mesh.vertex_count(),
+                triangles: sample.model.mesh.triangles.len(),
+                joints: sample.model.skeleton().map_or(0, |s| s.len()),
+                license: "generated".into(),
+                notes: format!("armo-synth {}", sample.kind),
+                split: None,
+            })
         })
         .collect();
     bar.finish_and_clear();
-    let mut csv = String::from("id,file,category,vertices,triangles,joints,license,notes\n");
-    for row in rows {
-        let _ = write!(csv, "{}", row?);
-    }
-    let manifest = args.out.join("manifest.csv");
-    armo_io::write_atomic(&manifest, |w| w.write_all(csv.as_bytes()))?;
-    eprintln!("wrote {} models and {}", args.count, manifest.display());
+    let manifest = Manifest { dir: args.out.clone(), entries: rows.into_iter().collect::<Result<_>>()? };
+    manifest.write()?;
+    eprintln!("wrote {} models and {}", args.count, args.out.join("manifest.csv").display());
     Ok(())
 }

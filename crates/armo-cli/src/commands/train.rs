@@ -1,9 +1,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use armo_model::ORDERING;
+use armo_nn::ORDERING;
 use armo_train::dataset::{RealSplit, load_real};
-use armo_train::{Progress, RunConfig, TrainJob, TrainingData, ValidationSet, held_out_real};
+use armo_train::{Progress, RunConfig, TrainJob, TrainingSet, ValidationSet, held_out_real};
 use indicatif::ProgressBar;
 
 /// Train armo's networks.
@@ -73,7 +73,7 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
     }
     eprintln!("real models: {} train, {} held out", train.len(), test.len());
     let real_validation = held_out_real(&test, 0, run.data.pose_max_degrees, run.model.max_joints);
-    let data = TrainingData::new(run.data.clone(), run.model.quantizer(), ORDERING, train);
+    let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, train);
     let validation = vec![
         ValidationSet {
             name: "generated".into(),

@@ -1,4 +1,4 @@
-//! armo-data owns how armo stores many rigged models: Parquet files with one model per row, so
+//! armo-dataset owns how armo stores many rigged models: Parquet files with one model per row, so
 //! a data set is a few large files instead of thousands of small ones, and training reads them
 //! column by column.
 //!
@@ -19,7 +19,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use armo_core::{Influence, Mesh, Model, Rig, Skeleton, Skin, Vec3, top_k_of};
+use armo_core::{Influence, LabelledModel, Mesh, Model, Rig, Skeleton, Skin, Vec3, top_k_of};
 use arrow::array::{
     ArrayRef, AsArray, Float32Builder, Int32Builder, ListBuilder, RecordBatch, StringBuilder, UInt16Builder,
     UInt32Builder,
@@ -42,16 +42,6 @@ pub enum DataError {
     Format { path: String, message: String },
 }
 
-/// One stored model.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Record {
-    pub id: String,
-    pub category: String,
-    /// Where it came from ("armo-synth fish", a source repository, …).
-    pub source: String,
-    pub model: Model,
-}
-
 fn schema() -> Arc<Schema> {
     let list = |name: &str, item: DataType| Field::new_list(name, Field::new_list_field(item, true), false);
     Arc::new(Schema::new(vec![
@@ -68,7 +58,7 @@ fn schema() -> Arc<Schema> {
     ]))
 }
 
-fn batch(records: &[Record]) -> Result<RecordBatch, arrow::error::ArrowError> {
+fn batch(records: &[LabelledModel]) -> Result<RecordBatch, arrow::error::ArrowError> {
     let mut id = StringBuilder::new();
     let mut category = StringBuilder::new();
     let mut source = StringBuilder::new();
@@ -144,7 +134,7 @@ impl<T: arrow::array::ArrayBuilder> ListAppend for ListBuilder<T> {
 
 /// Writes `records` to one Parquet file (zstd), `rows_per_group` models per row group,
 /// atomically (temporary file, then rename).
-pub fn write_parquet(path: &Path, records: &[Record], rows_per_group: usize) -> Result<(), DataError> {
+pub fn write_parquet(path: &Path, records: &[LabelledModel], rows_per_group: usize) -> Result<(), DataError> {
     let props = WriterProperties::builder().set_compression(Compression::ZSTD(ZstdLevel::default())).build();
     armo_io::write_atomic(path, |w| {
         let mut writer = ArrowWriter::try_new(w, schema(), Some(props)).map_err(std::io::Error::other)?;
@@ -159,7 +149,7 @@ pub fn write_parquet(path: &Path, records: &[Record], rows_per_group: usize) -> 
 }
 
 /// Reads every record of a Parquet file written by [`write_parquet`]; each model is validated.
-pub fn read_parquet(path: &Path) -> Result<Vec<Record>, DataError> {
+pub fn read_parquet(path: &Path) -> Result<Vec<LabelledModel>, DataError> {
     let fail = |message: String| DataError::Format { path: path.display().to_string(), message };
     let file =
         std::fs::File::open(path).map_err(|e| armo_io::IoError::Io { path: path.to_owned(), source: e })?;
@@ -211,7 +201,7 @@ pub fn read_parquet(path: &Path) -> Result<Vec<Record>, DataError> {
             });
             let model = Model { mesh, rig };
             model.validate().map_err(|e| fail(format!("row {row} ({}): {e}", ids.value(row))))?;
-            out.push(Record {
+            out.push(LabelledModel {
                 id: ids.value(row).to_string(),
                 category: categories.value(row).to_string(),
                 source: sources.value(row).to_string(),
@@ -231,8 +221,8 @@ mod tests {
         let tube = armo_testkit::rigged_tube(1.0, 5, 3);
         let bare = Model::unrigged(tube.mesh.clone());
         let records = vec![
-            Record { id: "a".into(), category: "other".into(), source: "test".into(), model: tube },
-            Record { id: "b".into(), category: "plant".into(), source: "test".into(), model: bare },
+            LabelledModel { id: "a".into(), category: "other".into(), source: "test".into(), model: tube },
+            LabelledModel { id: "b".into(), category: "plant".into(), source: "test".into(), model: bare },
         ];
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("shard.parquet");

@@ -2,43 +2,39 @@
 //! class-balanced, with the online pose augmentation of paper §5.1. A batch depends only on
 //! (seed, step), so a resumed run sees exactly the batches it would have seen.
 
-use armo_core::lbs::{deform, pose_transforms, posed_skeleton};
-use armo_core::{Model, Normalization, Skeleton, bounds_of};
-use armo_eval::random_rotations;
+use armo_core::lbs::{deform, pose_transforms, posed_skeleton, random_rotations};
+use armo_core::{LabelledModel, Model, Normalization, Skeleton, bounds_of};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Ordering, Quantizer};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
-use armo_model::Example;
+use armo_nn::Example;
 
 use crate::config::DataConfig;
-
-/// A real rigged model in its own space, with its category (the manifest's name).
-#[derive(Clone, Debug)]
-pub struct RealModel {
-    pub id: String,
-    pub category: String,
-    pub model: Model,
-}
 
 /// Generated validation skeletons use seeds from here up, far from any training seed.
 pub const HELD_OUT_SEED: u64 = 1 << 40;
 
 /// Everything a batch is drawn from.
-pub struct TrainingData {
+pub struct TrainingSet {
     config: DataConfig,
     synth: SynthConfig,
     ordering: Ordering,
     quantizer: Quantizer,
     /// Real training models grouped by category (each group non-empty).
-    real: Vec<Vec<RealModel>>,
+    real: Vec<Vec<LabelledModel>>,
 }
 
-impl TrainingData {
-    pub fn new(config: DataConfig, quantizer: Quantizer, ordering: Ordering, real: Vec<RealModel>) -> Self {
-        let mut groups: Vec<Vec<RealModel>> = Vec::new();
+impl TrainingSet {
+    pub fn new(
+        config: DataConfig,
+        quantizer: Quantizer,
+        ordering: Ordering,
+        real: Vec<LabelledModel>,
+    ) -> Self {
+        let mut groups: Vec<Vec<LabelledModel>> = Vec::new();
         let mut names: Vec<String> = Vec::new();
         for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
             match names.iter().position(|n| *n == model.category) {
@@ -151,7 +147,7 @@ pub struct HeldOut {
 /// ([`real_skeleton`] with `pose_degrees`, drawn from a fixed seed); those over `max_joints` are
 /// left out. Training validation (rest only) and `armo eval --arae` measure the same set.
 pub fn held_out_real(
-    models: &[RealModel],
+    models: &[LabelledModel],
     poses: usize,
     pose_degrees: f32,
     max_joints: usize,
@@ -221,7 +217,7 @@ fn in_space(skeleton: &Skeleton, space: Normalization) -> Skeleton {
 mod tests {
     use super::*;
 
-    fn data(axis_shrink: f32, mirror_probability: f64, joint_jitter: f32) -> TrainingData {
+    fn data(axis_shrink: f32, mirror_probability: f64, joint_jitter: f32) -> TrainingSet {
         let config = DataConfig {
             real_fraction: 0.0,
             pose_probability: 0.0,
@@ -232,7 +228,7 @@ mod tests {
             mirror_probability,
             joint_jitter,
         };
-        TrainingData::new(config, Quantizer::default(), Ordering::default(), Vec::new())
+        TrainingSet::new(config, Quantizer::default(), Ordering::default(), Vec::new())
     }
 
     #[test]
@@ -257,7 +253,8 @@ mod tests {
     #[test]
     fn held_out_poses_turn_joints_by_at_most_the_limit() {
         let model = armo_testkit::rigged_tube(2.0, 9, 3);
-        let real = RealModel { id: "tube".into(), category: "other".into(), model };
+        let real =
+            LabelledModel { id: "tube".into(), category: "other".into(), source: "test".into(), model };
         let held = held_out_real(&[real], 8, 10.0, 64);
         assert_eq!(held.len(), 9);
         assert_eq!(held[0].label, "tube rest");

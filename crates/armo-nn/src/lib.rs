@@ -1,4 +1,4 @@
-//! armo-model owns armo's neural networks, written with burn 0.22 on its Flex CPU backend: the
+//! armo-nn owns armo's neural networks, written with burn 0.22 on its Flex CPU backend: the
 //! skeleton auto-encoder ArAE of paper §4.2 ([`arae`]), the transformer pieces it is built from
 //! ([`nn`]), its joint features and tensor batches ([`features`], [`batch`]), the AdamW optimiser
 //! with its state as safetensors ([`optim`]), weights in and out ([`weights`]), and

@@ -2,8 +2,8 @@
 //! model (random weights, random latents, sampling at temperature 1); and the grammar admits
 //! every real token sequence.
 
-use armo_model::decode::{DecodeOptions, Grammar, Pick, Sampling, Search, beam_search, decode};
-use armo_model::{ArAe, ArAeConfig, Example, ORDERING};
+use armo_nn::decode::{DecodeOptions, Grammar, Pick, Sampling, Search, beam_search, decode};
+use armo_nn::{ArAe, ArAeConfig, Example, ORDERING};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Strictness, TOKENS_PER_JOINT, detokenize};
 use burn::tensor::{Device, Distribution, Tensor};
@@ -95,7 +95,7 @@ fn cached_decoding_matches_the_full_forward_pass() {
     let inputs =
         Tensor::<2, burn::tensor::Int>::from_data(burn::tensor::TensorData::new(both, [2, t]), &device);
     let full: Vec<f32> = model.logits(latent.clone(), inputs).into_data().try_to_vec().unwrap();
-    let mut cache = armo_model::arae::DecoderCache::default();
+    let mut cache = armo_nn::arae::DecoderCache::default();
     let mut steps = vec![model.start_decoding(latent, config.vocab().bos(), &mut cache)];
     for &token in &tokens[1..] {
         let next = burn::tensor::TensorData::new(vec![token; 2], [2]);
