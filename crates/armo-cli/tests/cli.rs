@@ -194,3 +194,24 @@ fn errors_say_each_thing_once_and_limits_can_be_raised() {
     assert!(!out.status.success() && stderr.contains("limit of 100"), "{stderr}");
     assert!(armo(&["inspect", obj.to_str().unwrap(), "--max-vertices", "5000"]).status.success());
 }
+
+#[test]
+fn rig_a_file_into_a_glb_that_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("dino_rigged.glb");
+    let mesh = example("dino.obj");
+    let out = armo(&[
+        "rig",
+        mesh.to_str().unwrap(),
+        "-o",
+        out_path.to_str().unwrap(),
+        "--skinning",
+        "nearest-bone",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let back = armo(&["inspect", out_path.to_str().unwrap(), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
+    assert_eq!(json["vertices"], 3067);
+    assert!(json["joints"].as_u64().unwrap() >= 2, "{json}");
+    assert_eq!(json["unweighted_vertices"], 0, "{json}");
+}

@@ -1,6 +1,6 @@
 //! Linear blend skinning: posing a skeleton by per-joint rotations and deforming a mesh with its
 //! weights, and the random poses that pose augmentation and the deformation metric draw.
-//! Used by the deformation metric (protocol §3), pose augmentation and the viewer.
+//! Used by the deformation metric (docs/protocol §3), pose augmentation and the viewer.
 
 use glam::{Affine3A, Quat, Vec3};
 use rand::RngExt;

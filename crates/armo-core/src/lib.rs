@@ -1,6 +1,6 @@
 //! armo-core owns the data types every other armo crate speaks: [`Mesh`], [`Skeleton`], sparse
 //! [`Skin`] weights and the [`Model`] that bundles them, their validation with typed errors, the
-//! coordinate-space transforms of protocol §1, and plain statistics about them ([`summary`]).
+//! coordinate-space transforms of docs/protocol §1, and plain statistics about them ([`summary`]).
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 

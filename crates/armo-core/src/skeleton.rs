@@ -5,7 +5,7 @@ use thiserror::Error;
 ///
 /// Files may hold a forest (several root joints, e.g. a character plus a detached IK target); the
 /// type keeps it as read, so joint counts match the source and evaluation sees exactly the
-/// artist's joints (protocol §2 treats an isolated root as a zero-length bone). Consumers that need a
+/// artist's joints (docs/protocol §2 treats an isolated root as a zero-length bone). Consumers that need a
 /// single tree (tokens, training) call [`Skeleton::with_single_root`], which attaches every extra
 /// root to the nearest joint of the largest tree.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -1,4 +1,4 @@
-//! The coordinate spaces of protocol §1. Model space: bounding-box centre at the origin, longest side
+//! The coordinate spaces of docs/protocol §1. Model space: bounding-box centre at the origin, longest side
 //! 2 (what networks see). Evaluation space: the same with longest side 1, always computed from
 //! the ground-truth mesh (what metrics are reported in).
 
@@ -32,12 +32,12 @@ impl Normalization {
         Self { center: (lo + hi) * 0.5, scale }
     }
 
-    /// protocol §1 model space: longest side 2, the mesh inside [-1,1]³.
+    /// docs/protocol §1 model space: longest side 2, the mesh inside [-1,1]³.
     pub fn model_space(mesh: &Mesh) -> Self {
         Self::fit(mesh, 2.0)
     }
 
-    /// protocol §1 evaluation space: longest side 1.
+    /// docs/protocol §1 evaluation space: longest side 1.
     pub fn eval_space(mesh: &Mesh) -> Self {
         Self::fit(mesh, 1.0)
     }

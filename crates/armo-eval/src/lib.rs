@@ -1,4 +1,4 @@
-//! armo-eval owns how armo measures rigs, exactly as protocol §2–3 fix it so numbers compare with
+//! armo-eval owns how armo measures rigs, exactly as docs/protocol §2–3 fix it so numbers compare with
 //! RigNet, MagicArticulate, UniRig and ARMO: [`skeleton_metrics`] (IoU, precision, recall with
 //! RigNet's ray-cast tolerance and the fixed 0.05 variant; CD-J2J/J2B/B2B), [`skin_metrics`]
 //! (L1, influence precision/recall, LBS deformation error) and [`Table`], which averages them per

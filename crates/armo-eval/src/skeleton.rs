@@ -4,11 +4,11 @@ use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
 use serde::Serialize;
 
-/// Joints closer than this (evaluation space) are merged first (protocol §2.1).
+/// Joints closer than this (evaluation space) are merged first (docs/protocol §2.1).
 pub const MERGE_DISTANCE: f32 = 0.0025;
-/// Bone sampling step (protocol §2.2).
+/// Bone sampling step (docs/protocol §2.2).
 pub const SAMPLE_STEP: f32 = 0.005;
-/// The fixed tolerance of the ray-free variant (protocol §2.5).
+/// The fixed tolerance of the ray-free variant (docs/protocol §2.5).
 pub const FIXED_TOLERANCE: f32 = 0.05;
 const RAYS_PER_BONE: usize = 14;
 
@@ -34,7 +34,7 @@ pub struct JointGraph {
     pub bones: Vec<(usize, usize)>,
 }
 
-/// protocol §2.1: union-find over pairs closer than [`MERGE_DISTANCE`]; a merged joint sits at the
+/// docs/protocol §2.1: union-find over pairs closer than [`MERGE_DISTANCE`]; a merged joint sits at the
 /// mean of its members; bones are re-pointed, self-bones and repeats dropped.
 pub fn merge_close_joints(positions: &[Vec3], bones: &[(usize, usize)]) -> JointGraph {
     let n = positions.len();
@@ -69,7 +69,7 @@ pub fn merge_close_joints(positions: &[Vec3], bones: &[(usize, usize)]) -> Joint
     JointGraph { joints: sums.iter().map(|(s, c)| *s / *c).collect(), bones: merged }
 }
 
-/// protocol §2.2: n = max(1, round(|c−p| / 0.005)) + 1 evenly spaced points per bone, both ends
+/// docs/protocol §2.2: n = max(1, round(|c−p| / 0.005)) + 1 evenly spaced points per bone, both ends
 /// included; a joint no bone touches is one sample itself.
 pub fn bone_samples(graph: &JointGraph) -> Vec<Vec3> {
     let mut samples = Vec::new();
@@ -91,12 +91,12 @@ fn mean_nearest(from: &[Vec3], to: &[Vec3]) -> f64 {
     total / from.len() as f64
 }
 
-/// Symmetric Chamfer distance: the mean of the two directions (protocol §2.3).
+/// Symmetric Chamfer distance: the mean of the two directions (docs/protocol §2.3).
 fn chamfer(a: &[Vec3], b: &[Vec3]) -> f64 {
     0.5 * (mean_nearest(a, b) + mean_nearest(b, a))
 }
 
-/// protocol §2.4: per GT joint, the mean distance to the first mesh hit of 14 rays perpendicular
+/// docs/protocol §2.4: per GT joint, the mean distance to the first mesh hit of 14 rays perpendicular
 /// to each incident bone; where no ray hits, the distance to the closest surface point.
 pub fn tolerances(graph: &JointGraph, surface: Option<&SurfaceQuery>) -> Vec<f32> {
     let mut incident: Vec<Vec<Vec3>> = vec![Vec::new(); graph.joints.len()];
@@ -157,7 +157,7 @@ fn nearest(p: Vec3, set: &[Vec3]) -> (usize, f32) {
         .expect("non-empty")
 }
 
-/// IoU, precision, recall of protocol §2.5 for one set of GT tolerances. "Within tolerance" is
+/// IoU, precision, recall of docs/protocol §2.5 for one set of GT tolerances. "Within tolerance" is
 /// `≤`, not `<`: a GT joint lying exactly on the surface has tolerance 0 and must still match
 /// itself (the protocol's `<` differs only on that measure-zero case).
 fn matching_scores(pred: &[Vec3], gt: &[Vec3], pairs: &[(usize, usize)], tol: &[f32]) -> (f64, f64, f64) {
@@ -179,14 +179,14 @@ fn graph_in(space: &Normalization, skeleton: &Skeleton) -> JointGraph {
     merge_close_joints(&space.apply_all(&skeleton.positions), &bones)
 }
 
-/// CD-J2J alone (protocol §2 steps 1 and 3) with both skeletons mapped by `space` into evaluation
+/// CD-J2J alone (docs/protocol §2 steps 1 and 3) with both skeletons mapped by `space` into evaluation
 /// space: how a reconstruction is judged where no mesh is at hand (the skeleton auto-encoder).
 /// Not ×100. Both skeletons must be non-empty.
 pub fn joint_chamfer(pred: &Skeleton, gt: &Skeleton, space: &Normalization) -> f64 {
     chamfer(&graph_in(space, pred).joints, &graph_in(space, gt).joints)
 }
 
-/// All skeleton metrics of `pred` against `gt` in the evaluation space of `gt_mesh` (protocol §1).
+/// All skeleton metrics of `pred` against `gt` in the evaluation space of `gt_mesh` (docs/protocol §1).
 /// Both skeletons must be non-empty.
 pub fn skeleton_metrics(pred: &Skeleton, gt: &Skeleton, gt_mesh: &Mesh) -> SkeletonMetrics {
     let space = Normalization::eval_space(gt_mesh);

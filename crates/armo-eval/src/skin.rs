@@ -5,12 +5,12 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use serde::Serialize;
 
-/// Weights at or above this count as an influence (protocol §3).
+/// Weights at or above this count as an influence (docs/protocol §3).
 pub const INFLUENCE_THRESHOLD: f32 = 0.05;
 /// Number of fixed random poses of the deformation error (seeds 0..8).
 pub const POSES: u64 = 8;
 
-/// Skinning metrics of one model against its GT weights (protocol §3).
+/// Skinning metrics of one model against its GT weights (docs/protocol §3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct SkinMetrics {
     /// Mean over vertices of Σ_j |W − W*|.

@@ -16,7 +16,7 @@ pub struct Row {
     pub error: Option<String>,
 }
 
-/// Per-category and overall means (protocol §2.6: a plain mean over models; failures are counted in
+/// Per-category and overall means (docs/protocol §2.6: a plain mean over models; failures are counted in
 /// their own column, never averaged in or dropped silently).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Table {
@@ -104,7 +104,7 @@ impl Table {
         s
     }
 
-    /// protocol §3 figures per category, as Markdown.
+    /// docs/protocol §3 figures per category, as Markdown.
     pub fn skin_markdown(&self) -> String {
         let mut s = String::from(
             "| category | ok / all | L1 | infl. prec. % | infl. rec. % | deform % | unweighted % |\n|---|---|---|---|---|---|---|\n",

@@ -38,7 +38,7 @@ fn sampled_bone_distances_match_exact_segment_distances() {
         let samples = bone_samples(&graph);
         // Query points: the mesh's vertices in evaluation space.
         for p in space.apply_all(&model.mesh.positions).iter().step_by(7) {
-            // Joints no bone touches (roots of a forest) count as zero-length bones (protocol §2.2).
+            // Joints no bone touches (roots of a forest) count as zero-length bones (docs/protocol §2.2).
             let lonely =
                 (0..graph.joints.len()).filter(|&j| !graph.bones.iter().any(|&(a, b)| a == j || b == j));
             let exact = graph

@@ -8,7 +8,7 @@
 //!
 //! | format | read | write |
 //! |---|---|---|
-//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin | rigged GLB (protocol §5) |
+//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin | rigged GLB (docs/protocol §5) |
 //! | FBX binary and ASCII (`.fbx`) | mesh, skeleton, skin | – |
 //! | OBJ, PLY, STL | mesh | OBJ |
 //! | RigNet (`.txt` beside an `.obj`) | skeleton, skin | skeleton, skin (+ OBJ) |
@@ -16,8 +16,7 @@
 mod atomic;
 mod error;
 mod fbx;
-mod gltf_read;
-mod gltf_write;
+mod gltf_io;
 mod limits;
 pub mod manifest;
 mod mesh_formats;
@@ -31,8 +30,8 @@ use armo_core::Model;
 
 pub use atomic::{Fill, write_atomic, write_atomic_all};
 pub use error::IoError;
-pub use gltf_read::gltf_from_bytes;
-pub use gltf_write::{GlbOptions, glb_bytes};
+pub use gltf_io::read::gltf_from_bytes;
+pub use gltf_io::write::{GlbOptions, glb_bytes};
 pub use limits::Limits;
 pub use rignet::{RIGNET_SUFFIX, mesh_path_for, parse_rig, rig_text};
 
@@ -72,7 +71,7 @@ pub trait Format: Sync {
 /// Every format armo knows, in the order extensions are matched.
 pub fn formats() -> &'static [&'static dyn Format] {
     &[
-        &gltf_read::Gltf,
+        &gltf_io::read::Gltf,
         &fbx::Fbx,
         &mesh_formats::Obj,
         &mesh_formats::Ply,

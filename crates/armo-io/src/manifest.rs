@@ -1,4 +1,4 @@
-//! The `manifest.csv` that describes a folder of rigged models (protocol §6): one row per model with
+//! The `manifest.csv` that describes a folder of rigged models (docs/protocol §6): one row per model with
 //! its file, category and counts. Read and written here, so every tool agrees on its columns.
 
 use std::path::{Path, PathBuf};

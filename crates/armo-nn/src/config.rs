@@ -6,9 +6,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArAeConfig {
-    /// Coordinate bins per axis (protocol §4: 256).
+    /// Coordinate bins per axis (docs/protocol §4: 256).
     pub bins: u32,
-    /// Joints per skeleton at most (protocol §4: 100); sets the longest token sequence.
+    /// Joints per skeleton at most (docs/protocol §4: 100); sets the longest token sequence.
     pub max_joints: usize,
     /// Width of every transformer layer.
     pub d_model: usize,
@@ -67,7 +67,7 @@ impl ArAeConfig {
             return Err("latent_tokens and latent_channels must be positive".into());
         }
         if !(1..=100).contains(&self.max_joints) {
-            return Err(format!("max_joints {} must be in 1..=100 (protocol §4)", self.max_joints));
+            return Err(format!("max_joints {} must be in 1..=100 (docs/protocol §4)", self.max_joints));
         }
         if self.bins < 2 || self.mlp_ratio == 0 || self.decoder_layers == 0 {
             return Err("bins ≥ 2, mlp_ratio ≥ 1 and decoder_layers ≥ 1 are required".into());

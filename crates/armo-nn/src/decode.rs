@@ -7,7 +7,7 @@
 //! root itself; every later parent triple is an earlier joint (a trie over the joints so far);
 //! a joint never repeats an earlier joint's position.
 
-use armo_tokens::{Quantizer, TOKENS_PER_JOINT, Vocab};
+use armo_tokens::{Grammar, Quantizer, TOKENS_PER_JOINT, Vocab};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -72,75 +72,6 @@ impl DecodeOptions {
             min_joints: 1,
             max_joints,
             constrained: true,
-        }
-    }
-}
-
-/// The token grammar's state for one sequence.
-#[derive(Clone, Debug)]
-pub struct Grammar {
-    vocab: Vocab,
-    min_joints: usize,
-    max_joints: usize,
-    tokens: Vec<u32>,
-    /// Joint triples written so far.
-    joints: Vec<[u32; 3]>,
-}
-
-impl Grammar {
-    pub fn new(vocab: Vocab, max_joints: usize) -> Self {
-        Self::with_joint_range(vocab, 1, max_joints)
-    }
-
-    /// A grammar that also refuses EOS before `min_joints` joints (joint-count control).
-    pub fn with_joint_range(vocab: Vocab, min_joints: usize, max_joints: usize) -> Self {
-        let max_joints = max_joints.max(1);
-        Self {
-            vocab,
-            min_joints: min_joints.clamp(1, max_joints),
-            max_joints,
-            tokens: Vec::new(),
-            joints: Vec::new(),
-        }
-    }
-
-    pub fn tokens(&self) -> &[u32] {
-        &self.tokens
-    }
-
-    /// Whether `token` may come next.
-    pub fn allows(&self, token: u32) -> bool {
-        let slot = self.tokens.len() % TOKENS_PER_JOINT;
-        let pair = &self.tokens[self.tokens.len() - slot..];
-        if token == self.vocab.eos() {
-            return slot == 0 && self.joints.len() >= self.min_joints;
-        }
-        if !self.vocab.is_coordinate(token) {
-            return false;
-        }
-        if slot == 0 && self.joints.len() >= self.max_joints {
-            return false;
-        }
-        if self.joints.is_empty() {
-            // The root: its parent triple is itself.
-            return slot < 3 || token == pair[slot - 3];
-        }
-        match slot {
-            0..=2 => self.joints.iter().any(|j| j[..slot] == pair[..slot] && j[slot] == token),
-            5 => !self.joints.iter().any(|j| j[0] == pair[3] && j[1] == pair[4] && j[2] == token),
-            _ => true,
-        }
-    }
-
-    pub fn push(&mut self, token: u32) {
-        debug_assert!(self.allows(token));
-        if token == self.vocab.eos() {
-            return;
-        }
-        self.tokens.push(token);
-        if self.tokens.len().is_multiple_of(TOKENS_PER_JOINT) {
-            let n = self.tokens.len();
-            self.joints.push([self.tokens[n - 3], self.tokens[n - 2], self.tokens[n - 1]]);
         }
     }
 }
@@ -241,7 +172,7 @@ fn sample(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions
                         if options.constrained {
                             grammars[i].push(t);
                         } else {
-                            grammars[i].tokens.push(t);
+                            grammars[i].push_unchecked(t);
                         }
                         t
                     }
@@ -259,7 +190,7 @@ fn sample(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions
         let tokens = Tensor::<1, Int>::from_data(TensorData::new(next, [b]), &device);
         logits = model.decode_next(tokens, &mut cache);
     }
-    grammars.into_iter().map(|g| g.tokens).collect()
+    grammars.into_iter().map(Grammar::into_tokens).collect()
 }
 
 /// A finished sequence of a beam search.
@@ -324,7 +255,7 @@ pub fn beam_search(
                 }
                 if beam.grammar.tokens().len() + 1 >= positions {
                     // No position left: the sequence ends here.
-                    done.push(Hypothesis { tokens: beam.grammar.tokens.clone(), log_prob: beam.log_prob });
+                    done.push(Hypothesis { tokens: beam.grammar.tokens().to_vec(), log_prob: beam.log_prob });
                     continue;
                 }
                 let row = log_softmax(&values[r * v..(r + 1) * v]);
@@ -340,7 +271,7 @@ pub fn beam_search(
                     break;
                 }
                 if t == vocab.eos() {
-                    done.push(Hypothesis { tokens: beams[r].grammar.tokens.clone(), log_prob: score });
+                    done.push(Hypothesis { tokens: beams[r].grammar.tokens().to_vec(), log_prob: score });
                 } else {
                     let mut grammar = beams[r].grammar.clone();
                     grammar.push(t);

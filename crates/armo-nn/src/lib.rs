@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 pub use arae::ArAe;
 pub use batch::{Batch, Example};
 pub use config::ArAeConfig;
-pub use decode::{DecodeOptions, Grammar, Pick, Sampling, Search, decode, reconstruct};
+pub use decode::{DecodeOptions, Pick, Sampling, Search, decode, reconstruct};
 pub use optim::{AdamW, AdamWSettings};
 pub use weights::{load_weights, weights_bytes};
 

@@ -2,10 +2,10 @@
 //! model (random weights, random latents, sampling at temperature 1); and the grammar admits
 //! every real token sequence.
 
-use armo_nn::decode::{DecodeOptions, Grammar, Pick, Sampling, Search, beam_search, decode};
+use armo_nn::decode::{DecodeOptions, Pick, Sampling, Search, beam_search, decode};
 use armo_nn::{ArAe, ArAeConfig, Example, ORDERING};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
-use armo_tokens::{Strictness, TOKENS_PER_JOINT, detokenize};
+use armo_tokens::{Grammar, Strictness, TOKENS_PER_JOINT, detokenize};
 use burn::tensor::{Device, Distribution, Tensor};
 use proptest::prelude::*;
 

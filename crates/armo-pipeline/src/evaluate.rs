@@ -8,7 +8,7 @@ use armo_skeleton::SkeletonMethod;
 use armo_skin::SkinningMethod;
 use rayon::prelude::*;
 
-/// The ground-truth models: a folder with `manifest.csv` (protocol §6), or any folder of rigged
+/// The ground-truth models: a folder with `manifest.csv` (docs/protocol §6), or any folder of rigged
 /// files (category "uncategorized").
 pub struct GroundTruth {
     pub manifest: Manifest,

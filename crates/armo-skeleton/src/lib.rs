@@ -1,7 +1,7 @@
 //! armo-skeleton owns the step from a mesh to a skeleton. Every method implements
 //! [`SkeletonMethod`]; today that is the [`Geometric`] baseline (voxels, a geodesic level-set
 //! graph, simplification), the category-agnostic floor that learned methods must beat.
-//! Methods work in model space (protocol §1) and return skeletons in the mesh's own space.
+//! Methods work in model space (docs/protocol §1) and return skeletons in the mesh's own space.
 
 mod geometric;
 

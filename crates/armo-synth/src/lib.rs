@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 pub use blueprint::{Blueprint, Part, Shape};
 
-/// The paper's eight categories (protocol §6).
+/// The paper's eight categories (docs/protocol §6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Category {
@@ -71,7 +71,7 @@ pub struct SynthConfig {
     /// Surface-nets cells along the longest side are drawn from this range (sets the triangle
     /// count: about 1k to 40k).
     pub resolution: (usize, usize),
-    /// Joints are capped here (protocol §4: at most 100).
+    /// Joints are capped here (docs/protocol §4: at most 100).
     pub max_joints: usize,
 }
 

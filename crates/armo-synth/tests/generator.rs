@@ -48,7 +48,10 @@ fn every_category_makes_valid_single_rooted_rigs_with_joints_inside() {
         let share = inside as f64 / total as f64;
         assert!(share >= 0.95, "{}: only {:.1}% of joints inside", category.as_str(), 100.0 * share);
         assert!(joint_counts.len() >= 3, "{}: joint counts {joint_counts:?} do not vary", category.as_str());
-        let _ = kinds;
+        // Categories with several builders must show more than one of them.
+        if matches!(category, Category::Animal | Category::Marine | Category::Plant | Category::Other) {
+            assert!(kinds.len() >= 2, "{}: only {kinds:?}", category.as_str());
+        }
     }
 }
 

@@ -1,5 +1,5 @@
 //! armo-testkit owns what armo's tests share: the location of the real rigged models in
-//! `shared/data/rigged` (protocol §6) and small hand-built fixtures.
+//! `shared/data/rigged` (docs/protocol §6) and small hand-built fixtures.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -57,7 +57,7 @@ pub fn joint_order(skeleton: &Skeleton, ordering: Ordering, q: Quantizer) -> Vec
 
 /// `skeleton` with the joints that share a quantised cell merged into the first of them in
 /// depth-first order, their children re-pointed to it. The token language cannot tell such
-/// joints apart (the detokeniser drops a repeated joint), and protocol §2 merges joints this close
+/// joints apart (the detokeniser drops a repeated joint), and docs/protocol §2 merges joints this close
 /// before any metric; real rigs have them (twist bones, several bones from one point).
 pub fn merge_shared_cells(skeleton: &Skeleton, q: Quantizer) -> Skeleton {
     let cell = |j: usize| skeleton.positions[j].to_array().map(|x| q.encode(x));

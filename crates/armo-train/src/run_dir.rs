@@ -177,6 +177,11 @@ pub(crate) fn load_checkpoint(
         .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", state_path.display())))?;
     let model = load_weights(&run.model, &ckpt.join(WEIGHTS), device)?;
     let opt_path = ckpt.join(OPTIMIZER);
+    // A finished run needs no optimizer moments (nothing is left to train; fine-tuning starts a
+    // fresh optimizer), so a published run may leave them out.
+    if state.step >= run.train.steps && !opt_path.exists() {
+        return Ok((model, AdamW::new(settings), state));
+    }
     let bytes = std::fs::read(&opt_path).map_err(|e| TrainError::io(&opt_path, e))?;
     let optimizer = AdamW::from_safetensors(settings, &bytes, device)?;
     Ok((model, optimizer, state))

@@ -82,6 +82,7 @@ pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, Tr
     let (mut model, mut optimizer, mut state) = open_run(&dir, run, resume, &device, progress)?;
     let last = stop_after.unwrap_or(tc.steps).min(tc.steps);
     progress.start(state.step, last);
+    let first_step = state.step;
     let mut last_loss = f64::NAN;
     let mut validation_scores = Vec::new();
     let mut window = (Instant::now(), 0u64);
@@ -133,7 +134,8 @@ pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, Tr
         }
     }
     state.seconds = seconds_before + session_start.elapsed().as_secs_f64();
-    if state.step == tc.steps {
+    // A finished run resumed again keeps its final weights file as it is.
+    if state.step == tc.steps && (state.step > first_step || !dir.weights().exists()) {
         save_weights(&model.valid(), &dir.weights())?;
     }
     write_plot(&dir)?;

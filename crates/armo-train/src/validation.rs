@@ -21,7 +21,7 @@ pub struct ValidationSet {
 pub struct ValidationScore {
     pub set: String,
     pub skeletons: usize,
-    /// Mean CD-J2J of the reconstructions, evaluation space ×100 (protocol §2).
+    /// Mean CD-J2J of the reconstructions, evaluation space ×100 (docs/protocol §2).
     pub cd_j2j: f64,
     pub cd_j2j_median: f64,
     /// Share of skeletons whose tokens came back exactly.

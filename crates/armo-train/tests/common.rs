@@ -73,3 +73,14 @@ pub fn train(
 ) -> Result<TrainSummary, TrainError> {
     armo_train::train(&TrainJob { run, data, validation: &[], out, resume, stop_after }, &Quiet)
 }
+
+/// The (step, learning rate, loss) columns of a run's log.
+#[allow(dead_code)]
+pub fn losses(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("log.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
+        .collect()
+}

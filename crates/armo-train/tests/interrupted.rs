@@ -8,15 +8,6 @@ mod common;
 use armo_nn::ORDERING;
 use armo_train::TrainingSet;
 
-fn losses(dir: &std::path::Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("log.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
-        .collect()
-}
-
 #[test]
 fn runs_resume_or_restart_from_any_kill_point() {
     let run = common::tiny_run(4);
@@ -31,7 +22,11 @@ fn runs_resume_or_restart_from_any_kill_point() {
     std::fs::remove_dir_all(early.join("checkpoint")).unwrap();
     let resumed = common::train(&run, &data, &early, true, None).unwrap();
     assert_eq!(resumed.step, 4);
-    assert_eq!(losses(&early), losses(&straight), "--resume starts such a run over from step 0");
+    assert_eq!(
+        common::losses(&early),
+        common::losses(&straight),
+        "--resume starts such a run over from step 0"
+    );
     let restart = tmp.path().join("restart");
     common::train(&run, &data, &restart, false, Some(2)).unwrap();
     std::fs::remove_dir_all(restart.join("checkpoint")).unwrap();
@@ -45,7 +40,11 @@ fn runs_resume_or_restart_from_any_kill_point() {
     std::fs::write(swap.join("checkpoint.new/model.safetensors"), b"half").unwrap();
     let resumed = common::train(&run, &data, &swap, true, None).unwrap();
     assert_eq!(resumed.step, 4);
-    assert_eq!(losses(&swap), losses(&straight), "resumed from the restored step-2 checkpoint");
+    assert_eq!(
+        common::losses(&swap),
+        common::losses(&straight),
+        "resumed from the restored step-2 checkpoint"
+    );
     assert!(!swap.join("checkpoint.old").exists() && !swap.join("checkpoint.new").exists());
     let weights = |dir: &std::path::Path| common::parameters(&run.model, &dir.join("model.safetensors"));
     assert!(weights(&straight) == weights(&swap), "final weights differ from the uninterrupted run");

@@ -6,15 +6,6 @@ mod common;
 use armo_nn::ORDERING;
 use armo_train::TrainingSet;
 
-fn losses(dir: &std::path::Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("log.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
-        .collect()
-}
-
 #[test]
 fn resumed_run_matches_uninterrupted_run() {
     let run = common::tiny_run(6);
@@ -33,7 +24,7 @@ fn resumed_run_matches_uninterrupted_run() {
     let b = common::train(&run, &data, &split, true, None).unwrap();
     assert_eq!(b.step, 6);
 
-    assert_eq!(losses(&straight), losses(&split));
+    assert_eq!(common::losses(&straight), common::losses(&split));
     let weights = |dir: &std::path::Path| common::parameters(&run.model, &dir.join("model.safetensors"));
     let (wa, wb) = (weights(&straight), weights(&split));
     assert_eq!(wa.len(), wb.len());

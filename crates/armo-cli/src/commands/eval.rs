@@ -37,7 +37,7 @@ pub struct Args {
     /// Run this skeleton method on each GT mesh instead of reading predictions.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skeleton_methods()))]
     method: Option<String>,
-    /// Run this skinning method on each GT mesh with its GT skeleton and report protocol §3 figures.
+    /// Run this skinning method on each GT mesh with its GT skeleton and report docs/protocol §3 figures.
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     skin_method: Option<String>,
     #[command(flatten)]
@@ -99,10 +99,10 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
     if table.rows.iter().any(|r| r.skeleton.is_some()) {
-        println!("Skeleton (protocol §2, %):\n\n{}", table.skeleton_markdown());
+        println!("Skeleton (docs/protocol §2, %):\n\n{}", table.skeleton_markdown());
     }
     if table.rows.iter().any(|r| r.skin.is_some()) {
-        println!("Skinning (protocol §3):\n\n{}", table.skin_markdown());
+        println!("Skinning (docs/protocol §3):\n\n{}", table.skin_markdown());
     }
     let failed: Vec<_> = table.rows.iter().filter(|r| r.error.is_some()).collect();
     for r in &failed {

@@ -95,10 +95,14 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
     };
     let summary = armo_train::train(&job, &progress)?;
     progress.0.finish_and_clear();
-    eprintln!(
-        "step {} of {}: loss {:.4}, {:.0} s of training, {} tokens",
-        summary.step, run.train.steps, summary.last_loss, summary.seconds, summary.tokens
-    );
+    if summary.last_loss.is_nan() {
+        eprintln!("{}: the run had already reached step {}; nothing to do", args.out.display(), summary.step);
+    } else {
+        eprintln!(
+            "step {} of {}: loss {:.4}, {:.0} s of training, {} tokens",
+            summary.step, run.train.steps, summary.last_loss, summary.seconds, summary.tokens
+        );
+    }
     Ok(())
 }
 

@@ -1,6 +1,6 @@
 //! glTF 2.0 reading (`.gltf` with external or embedded buffers, `.glb`).
 //!
-//! Semantics (protocol §5): every triangle primitive of the default scene, merged, in world space; a
+//! Semantics (docs/protocol §5): every triangle primitive of the default scene, merged, in world space; a
 //! skinned primitive is placed by its skin, v' = Σ w_j · World(joint_j) · IBM_j · v, ignoring the
 //! mesh node's own transform. The skeleton is the union of `skins[].joints`; a joint's parent is
 //! its nearest ancestor node that is also a joint. Joint positions are the world translations of
@@ -50,7 +50,7 @@ impl Format for Gltf {
             let what = "writing .gltf (write .glb instead)";
             return Err(IoError::Unsupported { path: path.to_owned(), format: "glTF", what });
         }
-        crate::gltf_write::write_glb(model, path)
+        crate::gltf_io::write::write_glb(model, path)
     }
 }
 

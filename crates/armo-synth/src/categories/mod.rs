@@ -1,0 +1,101 @@
+//! One builder per category. Conventions: y up, the creature faces +z, sizes in model units with
+//! the creature about 2 across. Every builder draws proportions, part thicknesses and the rest
+//! pose at random, so no two samples share a layout.
+
+use rand::RngExt;
+use rand::rngs::StdRng;
+
+use crate::{Blueprint, Category};
+
+mod animal;
+mod bird;
+mod character;
+mod insect;
+mod marine;
+mod other;
+mod parts;
+mod plant;
+
+use animal::{quadruped, reptile, snake};
+use bird::bird;
+use character::humanoid;
+use insect::insect;
+use marine::{crab, fish, octopus, ray};
+use other::{chain, lamp, robot_arm, tentacle_monster};
+use plant::{flower, tree, vine};
+
+/// Builds a blueprint of `category`; returns what kind of thing it is.
+pub(crate) fn build(category: Category, rng: &mut StdRng, max_joints: usize) -> (&'static str, Blueprint) {
+    let mut b = Blueprint { blend: rng.random_range(0.025..0.05), ..Default::default() };
+    let kind = match category {
+        Category::ComplexCharacter => humanoid(&mut b, rng, true),
+        Category::SimpleCharacter => humanoid(&mut b, rng, false),
+        Category::Animal => match rng.random_range(0..10) {
+            0..6 => quadruped(&mut b, rng),
+            6..8 => reptile(&mut b, rng),
+            _ => snake(&mut b, rng),
+        },
+        Category::Marine => match rng.random_range(0..4) {
+            0 => fish(&mut b, rng),
+            1 => octopus(&mut b, rng),
+            2 => crab(&mut b, rng),
+            _ => ray(&mut b, rng),
+        },
+        Category::Bird => bird(&mut b, rng),
+        Category::Insect => insect(&mut b, rng),
+        Category::Plant => match rng.random_range(0..3) {
+            0 => flower(&mut b, rng),
+            1 => vine(&mut b, rng),
+            _ => tree(&mut b, rng, max_joints),
+        },
+        Category::Other => match rng.random_range(0..4) {
+            0 => robot_arm(&mut b, rng),
+            1 => lamp(&mut b, rng),
+            2 => chain(&mut b, rng),
+            _ => tentacle_monster(&mut b, rng),
+        },
+    };
+    // Rig density varies as in real assets: some rigs skip minor joints (one bone then spans
+    // two segments). Finger joints stay, so complex characters keep their 3-joint fingers.
+    let drop = [0.0, 0.0, 0.15, 0.3][rng.random_range(0..4)];
+    let keep: Vec<bool> = (0..b.len())
+        .map(|j| b.parents[j].is_none() || b.names[j].contains("finger") || !rng.random_bool(drop))
+        .collect();
+    // Small rigs keep all their joints: a skeleton needs at least one bone.
+    if keep.iter().filter(|k| **k).count() >= MIN_JOINTS.max(b.len() / 2) {
+        drop_joints(&mut b, &keep);
+    }
+    truncate(&mut b, max_joints);
+    (kind, b)
+}
+
+/// Fewest joints a thinned rig may keep.
+const MIN_JOINTS: usize = 4;
+
+/// Removes the joints not kept: children and parts move to the nearest kept ancestor.
+fn drop_joints(b: &mut Blueprint, keep: &[bool]) {
+    let (skeleton, new_index) = b.skeleton().retain(keep);
+    let kept_ancestor = |mut j: usize| loop {
+        if let Some(n) = new_index[j] {
+            return n;
+        }
+        j = b.parents[j].expect("roots are kept");
+    };
+    for part in &mut b.parts {
+        part.owner = kept_ancestor(part.owner);
+    }
+    b.names = skeleton.names;
+    b.positions = skeleton.positions;
+    b.parents = skeleton.parents;
+}
+
+/// Keeps the first `max` joints (builders add parents first) and the parts they own.
+fn truncate(b: &mut Blueprint, max: usize) {
+    if b.len() <= max {
+        return;
+    }
+    b.names.truncate(max);
+    b.positions.truncate(max);
+    b.parents.truncate(max);
+    b.parts.retain(|p| p.owner < max);
+}
