@@ -11,11 +11,12 @@
 
 mod blueprint;
 mod categories;
+mod lowpoly;
 mod mesher;
 
 use armo_core::{LabelledModel, Model, Rig};
-use rand::SeedableRng;
 use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 pub use blueprint::{Blueprint, Part, Shape};
@@ -65,6 +66,34 @@ impl Category {
     }
 }
 
+/// How a blueprint is turned into a mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Style {
+    /// One smooth, welded organic surface blended from the parts, with blended weights.
+    Smooth,
+    /// Game-style box-built parts: one flat-shaded prism per part, unwelded, skinned rigidly.
+    Lowpoly,
+    /// Each sample one or the other, low-poly with probability [`SynthConfig::lowpoly_share`].
+    Mix,
+}
+
+impl Style {
+    pub const ALL: [Style; 3] = [Style::Smooth, Style::Lowpoly, Style::Mix];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Style::Smooth => "smooth",
+            Style::Lowpoly => "lowpoly",
+            Style::Mix => "mix",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Style> {
+        Style::ALL.into_iter().find(|s| s.as_str() == name)
+    }
+}
+
 /// Generator settings.
 #[derive(Clone, Debug)]
 pub struct SynthConfig {
@@ -73,11 +102,16 @@ pub struct SynthConfig {
     pub resolution: (usize, usize),
     /// Joints are capped here (docs/protocol §4: at most 100).
     pub max_joints: usize,
+    pub style: Style,
+    /// With [`Style::Mix`], the share of low-poly samples.
+    pub lowpoly_share: f64,
 }
 
 impl Default for SynthConfig {
+    /// Smooth, so that the generated data every run so far trained on stays the same; the
+    /// mix is chosen per use (`armo synth --style mix`).
     fn default() -> Self {
-        Self { resolution: (44, 100), max_joints: 100 }
+        Self { resolution: (44, 100), max_joints: 100, style: Style::Smooth, lowpoly_share: 0.5 }
     }
 }
 
@@ -88,6 +122,8 @@ pub struct Sample {
     pub category: Category,
     /// What the builder made (e.g. "octopus", "tree").
     pub kind: &'static str,
+    /// How it was meshed: [`Style::Smooth`] or [`Style::Lowpoly`].
+    pub style: Style,
     pub model: Model,
 }
 
@@ -97,7 +133,7 @@ impl Sample {
         LabelledModel {
             id: self.id,
             category: self.category.as_str().to_string(),
-            source: format!("armo-synth {}", self.kind),
+            source: format!("armo-synth {} ({})", self.kind, self.style.as_str()),
             model: self.model,
         }
     }
@@ -107,12 +143,22 @@ impl Sample {
 pub fn generate(category: Category, seed: u64, config: &SynthConfig) -> Sample {
     let mut rng = sample_rng(category, seed);
     let (kind, blueprint) = categories::build(category, &mut rng, config.max_joints);
-    let (mesh, skin) = mesher::mesh(&blueprint, &mut rng, config);
+    // Drawn after the builder, so a sample's skeleton does not depend on its style.
+    let style = match config.style {
+        Style::Mix if rng.random_bool(config.lowpoly_share.clamp(0.0, 1.0)) => Style::Lowpoly,
+        Style::Mix => Style::Smooth,
+        style => style,
+    };
+    let (mesh, skin) = match style {
+        Style::Lowpoly => lowpoly::mesh(&blueprint, &mut rng),
+        _ => mesher::mesh(&blueprint, &mut rng, config),
+    };
     let skeleton = blueprint.skeleton();
     Sample {
         id: format!("{}_{seed:06}", category.as_str()),
         category,
         kind,
+        style,
         model: Model { mesh, rig: Some(Rig { skeleton, skin }) },
     }
 }

@@ -3,7 +3,7 @@
 use std::collections::BTreeSet;
 
 use armo_geom::VoxelGrid;
-use armo_synth::{Category, SampleStream, SynthConfig, generate};
+use armo_synth::{Category, SampleStream, Style, SynthConfig, generate};
 
 const SEEDS: u64 = 12;
 
@@ -83,12 +83,12 @@ fn same_seed_same_sample() {
 #[test]
 fn exported_samples_pass_gltf_validator() {
     let dir = tempfile::tempdir().unwrap();
-    let config = SynthConfig::default();
     let mut files = Vec::new();
     for (k, category) in Category::ALL.into_iter().enumerate() {
-        for seed in 0..2 {
+        for (seed, style) in [(0, Style::Smooth), (1, Style::Smooth), (2, Style::Lowpoly)] {
+            let config = SynthConfig { style, ..SynthConfig::default() };
             let sample = generate(category, seed + 100 * k as u64, &config);
-            let path = dir.path().join(format!("{}.glb", sample.id));
+            let path = dir.path().join(format!("{}_{}.glb", sample.id, style.as_str()));
             armo_io::write_model(&sample.model, &path).unwrap();
             files.push(path);
         }
@@ -97,4 +97,42 @@ fn exported_samples_pass_gltf_validator() {
         assert_eq!(report["errors"], 0, "{report}");
         assert_eq!(report["skinnedMeshes"], 1, "{report}");
     }
+}
+
+#[test]
+fn lowpoly_style_is_box_built_rigid_and_deterministic_in_every_category() {
+    let config = SynthConfig { style: Style::Lowpoly, ..SynthConfig::default() };
+    for category in Category::ALL {
+        let mut triangles = Vec::new();
+        for seed in 0..SEEDS {
+            let sample = generate(category, seed, &config);
+            let model = &sample.model;
+            model.validate().unwrap_or_else(|e| panic!("{}: {e}", sample.id));
+            assert_eq!(sample.style, Style::Lowpoly);
+            let rig = model.rig.as_ref().unwrap();
+            // The same skeleton as the smooth sample of this seed: style is drawn after the builder.
+            let smooth = armo_synth::generate_skeleton(category, seed, &config).skeleton;
+            assert_eq!(rig.skeleton, smooth, "{}", sample.id);
+            // Rigid: one joint per vertex, weight 1.
+            assert!(rig.skin.influences.iter().all(|l| l.len() == 1 && l[0].weight == 1.0), "{}", sample.id);
+            // Flat shading: split vertices, none shared between triangles of different planes.
+            let normals = model.mesh.normals.as_ref().expect("face normals");
+            assert_eq!(normals.len(), model.mesh.vertex_count());
+            assert_eq!(model.mesh.vertex_count() % 4, 0, "{}: whole faces", sample.id);
+            triangles.push(model.mesh.triangles.len());
+            let again = generate(category, seed, &config);
+            assert_eq!(again.model.mesh.positions, model.mesh.positions, "{}: deterministic", sample.id);
+        }
+        triangles.sort();
+        let median = triangles[triangles.len() / 2];
+        assert!((8..=1500).contains(&median), "{}: median {median} triangles", category.as_str());
+    }
+}
+
+#[test]
+fn mix_style_gives_both_styles() {
+    let config = SynthConfig { style: Style::Mix, ..SynthConfig::default() };
+    let styles: BTreeSet<&str> =
+        SampleStream::new(Category::ALL.to_vec(), 0, config).take(24).map(|s| s.style.as_str()).collect();
+    assert_eq!(styles.len(), 2, "{styles:?}");
 }

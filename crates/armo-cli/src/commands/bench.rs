@@ -22,6 +22,12 @@ enum What {
         count: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Generator style: smooth, lowpoly or mix.
+        #[arg(long, default_value = "smooth")]
+        style: String,
+        /// Also print the same statistics for the real models of this folder (manifest.csv).
+        #[arg(long)]
+        real: Option<std::path::PathBuf>,
     },
     /// ArAE training tokens/s and decode ms/token on a fixed synthetic batch (compare with
     /// `python bench/pytorch_arae.py --config C` on the same machine).
@@ -62,7 +68,7 @@ enum What {
 
 pub fn run(args: Args) -> Result<()> {
     match args.what {
-        What::Synth { count, seed } => synth(count, seed),
+        What::Synth { count, seed, style, real } => synth(count, seed, &style, real.as_deref()),
         What::Model { config, batch, joints, steps, shards, json } => {
             let run = armo_train::RunConfig::load(&config)?;
             anyhow::ensure!(
@@ -132,46 +138,96 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
-/// (category, kind, joints, triangles) of one generated sample.
-type SampleStats = (armo_synth::Category, &'static str, usize, usize);
-
-fn synth(count: usize, seed: u64) -> Result<()> {
-    use armo_synth::{Category, SampleStream, SynthConfig};
+fn synth(count: usize, seed: u64, style: &str, real: Option<&std::path::Path>) -> Result<()> {
+    use armo_synth::{Category, SampleStream, Style, SynthConfig};
     use rayon::prelude::*;
-    use std::collections::BTreeMap;
 
+    let style = Style::parse(style).ok_or_else(|| anyhow::anyhow!("unknown style {style:?}"))?;
+    let config = SynthConfig { style, ..SynthConfig::default() };
     let start = Instant::now();
     // Seeds are split over the threads; each stream is class-balanced on its own.
     let threads = rayon::current_num_threads().max(1);
     let per_thread = count.div_ceil(threads);
-    let stats: Vec<SampleStats> = (0..threads)
+    let stats: Vec<ShapeStats> = (0..threads)
         .into_par_iter()
         .flat_map_iter(|t| {
-            SampleStream::new(Category::ALL.to_vec(), seed + (t * per_thread) as u64, SynthConfig::default())
+            SampleStream::new(Category::ALL.to_vec(), seed + (t * per_thread) as u64, config.clone())
                 .take(per_thread.min(count.saturating_sub(t * per_thread)))
-                .map(|s| {
-                    (
-                        s.category,
-                        s.kind,
-                        s.model.skeleton().map_or(0, |k| k.len()),
-                        s.model.mesh.triangles.len(),
-                    )
-                })
+                .map(|s| ShapeStats::of(s.category.as_str(), s.kind, &s.model))
         })
         .collect();
     let seconds = start.elapsed().as_secs_f64();
     println!(
-        "{} samples in {seconds:.1} s: {:.1} samples/s on {threads} threads",
+        "{} {} samples in {seconds:.1} s: {:.1} samples/s on {threads} threads",
         stats.len(),
+        style.as_str(),
         stats.len() as f64 / seconds
     );
+    print_shape_table(&stats, true);
+    if let Some(dir) = real {
+        let manifest = armo_io::manifest::Manifest::read(dir)?;
+        let real: Vec<ShapeStats> = manifest
+            .entries
+            .par_iter()
+            .filter_map(|e| {
+                armo_io::read_model(&manifest.path_of(e)).ok().map(|m| ShapeStats::of(&e.category, "", &m))
+            })
+            .collect();
+        println!("\nreal models in {} ({}):", dir.display(), real.len());
+        print_shape_table(&real, false);
+    }
+    Ok(())
+}
+
+/// What `armo bench synth` compares between generated and real models.
+struct ShapeStats {
+    category: String,
+    kind: &'static str,
+    joints: usize,
+    triangles: usize,
+    /// Connected parts after welding coincident vertices.
+    parts: usize,
+    /// Share of vertices bound to one joint alone.
+    rigid: f64,
+    max_influences: usize,
+    /// Joints that influence no vertex.
+    helpers: usize,
+}
+
+impl ShapeStats {
+    fn of(category: &str, kind: &'static str, model: &armo_core::Model) -> Self {
+        let summary = armo_core::summary::summarize(model);
+        let rigid = model.rig.as_ref().map_or(0.0, |r| {
+            let one = r.skin.influences.iter().filter(|l| l.len() == 1).count();
+            one as f64 / r.skin.influences.len().max(1) as f64
+        });
+        Self {
+            category: category.to_string(),
+            kind,
+            joints: summary.joints,
+            triangles: summary.triangles,
+            parts: summary.components,
+            rigid,
+            max_influences: summary.max_influences,
+            helpers: summary.non_influencing_joints,
+        }
+    }
+}
+
+/// Per category and overall: min / median / max of joints and triangles, median parts, mean
+/// rigid share, largest influence count, models with helper joints (and the kinds, if `kinds`).
+fn print_shape_table(stats: &[ShapeStats], kinds: bool) {
+    use std::collections::BTreeMap;
     println!(
-        "\n| category | samples | joints min / median / max | triangles min / median / max | kinds |\n|---|---|---|---|---|"
+        "\n| category | models | joints min / median / max | triangles min / median / max | parts median | rigid vertices | max influences | with helper joints |{}\n|---|---|---|---|---|---|---|---|{}",
+        if kinds { " kinds |" } else { "" },
+        if kinds { "---|" } else { "" }
     );
-    let mut rows: Vec<(String, Vec<&SampleStats>)> = Category::ALL
-        .iter()
-        .map(|c| (c.as_str().to_string(), stats.iter().filter(|s| s.0 == *c).collect()))
-        .collect();
+    let mut categories: Vec<String> = stats.iter().map(|s| s.category.clone()).collect();
+    categories.sort();
+    categories.dedup();
+    let mut rows: Vec<(String, Vec<&ShapeStats>)> =
+        categories.iter().map(|c| (c.clone(), stats.iter().filter(|s| &s.category == c).collect())).collect();
     rows.push(("all".into(), stats.iter().collect()));
     for (name, items) in rows {
         if items.is_empty() {
@@ -181,15 +237,25 @@ fn synth(count: usize, seed: u64) -> Result<()> {
             v.sort_unstable();
             (v[0], v[v.len() / 2], v[v.len() - 1])
         };
-        let (j0, j1, j2) = quantiles(items.iter().map(|s| s.2).collect());
-        let (t0, t1, t2) = quantiles(items.iter().map(|s| s.3).collect());
-        let mut kinds: BTreeMap<&str, usize> = BTreeMap::new();
+        let (j0, j1, j2) = quantiles(items.iter().map(|s| s.joints).collect());
+        let (t0, t1, t2) = quantiles(items.iter().map(|s| s.triangles).collect());
+        let (_, parts, _) = quantiles(items.iter().map(|s| s.parts).collect());
+        let rigid = 100.0 * items.iter().map(|s| s.rigid).sum::<f64>() / items.len() as f64;
+        let influences = items.iter().map(|s| s.max_influences).max().unwrap_or(0);
+        let helpers = items.iter().filter(|s| s.helpers > 0).count();
+        let mut kind_counts: BTreeMap<&str, usize> = BTreeMap::new();
         for s in &items {
-            *kinds.entry(s.1).or_default() += 1;
+            *kind_counts.entry(s.kind).or_default() += 1;
         }
-        let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{k} {n}")).collect();
-        let kinds = if name == "all" { format!("{} kinds", kinds.len()) } else { kinds.join(", ") };
-        println!("| {name} | {} | {j0} / {j1} / {j2} | {t0} / {t1} / {t2} | {kinds} |", items.len());
+        let list: Vec<String> = kind_counts.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let kinds_cell = match (kinds, name == "all") {
+            (false, _) => String::new(),
+            (true, true) => format!(" {} kinds |", list.len()),
+            (true, false) => format!(" {} |", list.join(", ")),
+        };
+        println!(
+            "| {name} | {} | {j0} / {j1} / {j2} | {t0} / {t1} / {t2} | {parts} | {rigid:.0}% | {influences} | {helpers} |{kinds_cell}",
+            items.len()
+        );
     }
-    Ok(())
 }

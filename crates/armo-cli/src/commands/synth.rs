@@ -2,7 +2,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
 use armo_io::manifest::{Manifest, ManifestEntry};
-use armo_synth::{Category, SynthConfig, generate, stream_position};
+use armo_synth::{Category, Style, SynthConfig, generate, stream_position};
 use rayon::prelude::*;
 
 /// Generate procedural rigged shapes (mesh, skeleton, exact skin weights) for training and tests.
@@ -12,6 +12,7 @@ use rayon::prelude::*;
 /// the same files. Examples:
 ///   armo synth --category all --count 80 --seed 1 --out synth/
 ///   armo synth --category bird --count 10 --out birds/
+///   armo synth --style lowpoly --count 16 --out mobs/      (box-built game style)
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -30,6 +31,14 @@ pub struct Args {
     /// Output folder (created if needed).
     #[arg(long)]
     out: PathBuf,
+    /// smooth: welded organic surfaces with blended weights; lowpoly: box-built, flat-shaded,
+    /// unwelded parts skinned rigidly, as game models are; mix: each model one or the other
+    /// (--lowpoly-share of them low-poly).
+    #[arg(long, default_value = "smooth", value_parser = ["smooth", "lowpoly", "mix"])]
+    style: String,
+    /// With --style mix, the share of low-poly models.
+    #[arg(long, default_value_t = 0.5)]
+    lowpoly_share: f64,
     /// glb: one file per model plus manifest.csv. parquet: shards of up to 1000 models,
     /// DIR/synth-00000.parquet, … (schema in the armo-dataset crate), for training at scale.
     #[arg(long, default_value = "glb", value_parser = ["glb", "parquet"])]
@@ -70,7 +79,11 @@ pub fn run(args: Args) -> Result<()> {
     if args.count == 0 {
         bail!("--count must be at least 1");
     }
-    let config = SynthConfig::default();
+    if !(0.0..=1.0).contains(&args.lowpoly_share) {
+        bail!("--lowpoly-share must be in [0, 1]");
+    }
+    let style = Style::parse(&args.style).ok_or_else(|| anyhow!("unknown style {:?}", args.style))?;
+    let config = SynthConfig { style, lowpoly_share: args.lowpoly_share, ..SynthConfig::default() };
     if args.format == "parquet" {
         return write_parquet_shards(&args, &categories, &config);
     }
@@ -94,7 +107,7 @@ pub fn run(args: Args) -> Result<()> {
                 triangles: sample.model.mesh.triangles.len(),
                 joints: sample.model.skeleton().map_or(0, |s| s.len()),
                 license: "generated".into(),
-                notes: format!("armo-synth {}", sample.kind),
+                notes: format!("armo-synth {} ({})", sample.kind, sample.style.as_str()),
                 split: None,
             })
         })
