@@ -215,3 +215,26 @@ fn rig_a_file_into_a_glb_that_reads_back() {
     assert!(json["joints"].as_u64().unwrap() >= 2, "{json}");
     assert_eq!(json["unweighted_vertices"], 0, "{json}");
 }
+
+#[test]
+fn a_folder_batch_never_writes_one_output_twice_or_over_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("assets");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::copy(example("dino.obj"), folder.join("hero.obj")).unwrap();
+    std::fs::copy(example("dino_gt.glb"), folder.join("hero.glb")).unwrap();
+    let before = std::fs::read(folder.join("hero.glb")).unwrap();
+    // hero.obj would be rigged into hero.glb: an input.
+    let out = armo(&["rig", folder.to_str().unwrap(), "-o", folder.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("hero"), "{}", text(&out.stderr));
+    assert_eq!(std::fs::read(folder.join("hero.glb")).unwrap(), before);
+    // Two inputs with one stem would race for one output.
+    std::fs::remove_file(folder.join("hero.glb")).unwrap();
+    std::fs::copy(example("dino.obj"), folder.join("hero.stl.obj")).unwrap();
+    std::fs::write(folder.join("hero.ply"), b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap();
+    let out_dir = dir.path().join("out");
+    let out = armo(&["rig", folder.to_str().unwrap(), "-o", out_dir.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("would both be written"), "{}", text(&out.stderr));
+}

@@ -100,9 +100,16 @@ fn temporary_in(dir: &Path) -> std::io::Result<NamedTempFile> {
     tempfile::Builder::new().prefix(&format!(".armo-{}-", std::process::id())).suffix(".tmp").tempfile_in(dir)
 }
 
-/// Renames `path` to a reserved temporary name beside it; dropping the result deletes it.
+/// Renames `path` to a reserved name beside it (`.armo-backup-<pid>-XXXXXX.tmp`, which the
+/// stale-file cleaner never removes: after a kill mid-commit it may be the only copy); dropping
+/// the result deletes it.
 fn move_aside(path: &Path) -> Result<TempPath, IoError> {
-    let reserved = temporary_in(folder_of(path)).map_err(|e| IoError::io(path, e))?.into_temp_path();
+    let reserved = tempfile::Builder::new()
+        .prefix(&format!(".armo-backup-{}-", std::process::id()))
+        .suffix(".tmp")
+        .tempfile_in(folder_of(path))
+        .map_err(|e| IoError::io(path, e))?
+        .into_temp_path();
     std::fs::rename(path, &reserved).map_err(|e| IoError::io(path, e))?;
     Ok(reserved)
 }
@@ -111,11 +118,11 @@ fn move_aside(path: &Path) -> Result<TempPath, IoError> {
 fn undo(targets: &[PathBuf], backups: &mut [Option<TempPath>], renamed: usize) {
     for (k, path) in targets.iter().enumerate() {
         match backups.get_mut(k).and_then(Option::take) {
-            // The backup's name is gone once renamed back; keep the guard from deleting it.
-            Some(backup) if std::fs::rename(&backup, path).is_ok() => {
+            // Renamed back, or (if that fails) left where it is: never deleted.
+            Some(backup) => {
+                let _ = std::fs::rename(&backup, path);
                 let _ = backup.keep();
             }
-            Some(_) => {}
             None if k < renamed => {
                 let _ = std::fs::remove_file(path);
             }

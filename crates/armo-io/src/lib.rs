@@ -66,6 +66,11 @@ pub trait Format: Sync {
     fn outputs(&self, path: &Path) -> Vec<PathBuf> {
         vec![path.to_owned()]
     }
+    /// Every file [`Format::read`] may read for `path` (RigNet's rig text also reads a mesh,
+    /// found among several places).
+    fn inputs(&self, path: &Path) -> Vec<PathBuf> {
+        vec![path.to_owned()]
+    }
 }
 
 /// Every format armo knows, in the order extensions are matched.
@@ -135,6 +140,16 @@ pub fn import_with(path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         .map_err(|m| IoError::parse(path, format.name(), m))?;
     imported.model.validate().map_err(|source| IoError::Invalid { path: path.to_owned(), source })?;
     Ok(imported)
+}
+
+/// The bytes of a regular file of at most [`Limits::current`]'s `max_file_bytes`.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
+    limits::read_regular_file(path, Limits::current().max_file_bytes)
+}
+
+/// Every file reading `path` may read (see [`Format::inputs`]).
+pub fn input_paths(path: &Path) -> Vec<PathBuf> {
+    format_for(path).map_or_else(|_| vec![path.to_owned()], |f| f.inputs(path))
 }
 
 /// Every file writing `path` creates or replaces (see [`Format::outputs`]).

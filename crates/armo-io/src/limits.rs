@@ -79,7 +79,7 @@ pub(crate) fn read_regular_file(path: &Path, max_bytes: u64) -> Result<Vec<u8>, 
     }
     let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut bytes = Vec::with_capacity(meta.len() as usize);
-    file.take(max_bytes + 1).read_to_end(&mut bytes).map_err(|e| IoError::io(path, e))?;
+    file.take(max_bytes.saturating_add(1)).read_to_end(&mut bytes).map_err(|e| IoError::io(path, e))?;
     if bytes.len() as u64 > max_bytes {
         return Err(refuse(format!("grew past the limit of {max_bytes} bytes while read")));
     }

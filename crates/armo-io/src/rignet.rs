@@ -79,6 +79,9 @@ impl Format for RigNet {
     fn outputs(&self, path: &Path) -> Vec<PathBuf> {
         vec![path.to_owned(), mesh_path_for(path)]
     }
+    fn inputs(&self, path: &Path) -> Vec<PathBuf> {
+        std::iter::once(path.to_owned()).chain(mesh_candidates(path)).collect()
+    }
 }
 
 fn stem_without_suffix(path: &Path) -> String {

@@ -101,6 +101,17 @@ fn buffers_and_files_over_the_size_limit_are_refused_before_reading() {
     let external = write_json(&tmp.path().join("external.gltf"), &triangle_gltf("big.bin", 1));
     assert!(std::fs::metadata(&external).unwrap().len() < 700);
     assert!(refused(&external, &Limits { max_file_bytes: 700, ..small }).contains("limit of 700"));
+    // All buffers share the budget: two different 2000-byte files under a 3000-byte cap.
+    std::fs::copy(tmp.path().join("big.bin"), tmp.path().join("big2.bin")).unwrap();
+    let mut two = triangle_gltf("big.bin", 1);
+    two["buffers"] = json!([{"byteLength": 36, "uri": "big.bin"}, {"byteLength": 36, "uri": "big2.bin"}]);
+    let two = write_json(&tmp.path().join("two.gltf"), &two);
+    assert!(refused(&two, &Limits { max_file_bytes: 3000, ..small }).contains("share a budget"));
+    // The same file named many times is read once.
+    let mut same = triangle_gltf("big.bin", 1);
+    same["buffers"] = json!((0..16).map(|_| json!({"byteLength": 36, "uri": "big.bin"})).collect::<Vec<_>>());
+    let same = write_json(&tmp.path().join("same.gltf"), &same);
+    assert!(import_with(&same, &Limits { max_file_bytes: 3000, ..small }).is_ok());
     // The model file itself.
     assert!(refused(&external, &small).contains("limit of 30"));
     // Something that is not a regular file, named as the model.

@@ -242,5 +242,5 @@ fn sync_folder(path: &Path) -> Result<(), TrainError> {
 
 pub(crate) fn append(path: &Path, line: &str) -> Result<(), TrainError> {
     let mut f = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| TrainError::io(path, e))?;
-    f.write_all(line.as_bytes()).map_err(|e| TrainError::io(path, e))
+    f.write_all(line.as_bytes()).and_then(|()| f.sync_data()).map_err(|e| TrainError::io(path, e))
 }

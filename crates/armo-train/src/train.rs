@@ -172,6 +172,15 @@ fn open_run(
         }
     }
     let has_checkpoint = started && recover_checkpoint(dir, progress)?;
+    // Starting over is only safe where nothing of value exists: no checkpoint, no final weights,
+    // no checkpoint folder without a config.
+    if !has_checkpoint && (dir.weights().exists() || dir.checkpoint().exists()) {
+        return Err(TrainError::Config(format!(
+            "{} holds a run's weights or checkpoint but no resumable checkpoint with its config; \
+             it is left as it is: choose another --out",
+            out.display()
+        )));
+    }
     if resume && has_checkpoint {
         let (model, optimizer, state) = load_checkpoint(dir, run, settings, device)?;
         truncate_logs(dir, state.step)?;

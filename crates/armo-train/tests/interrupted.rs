@@ -46,6 +46,13 @@ fn runs_resume_or_restart_from_any_kill_point() {
         "resumed from the restored step-2 checkpoint"
     );
     assert!(!swap.join("checkpoint.old").exists() && !swap.join("checkpoint.new").exists());
+    // A finished run without its checkpoint is left alone, with or without --resume.
+    std::fs::remove_dir_all(straight.join("checkpoint")).unwrap();
+    let log = std::fs::read(straight.join("log.csv")).unwrap();
+    assert!(common::train(&run, &data, &straight, false, None).is_err());
+    assert!(common::train(&run, &data, &straight, true, None).is_err());
+    assert_eq!(std::fs::read(straight.join("log.csv")).unwrap(), log, "the finished run's log was touched");
+
     let weights = |dir: &std::path::Path| common::parameters(&run.model, &dir.join("model.safetensors"));
     assert!(weights(&straight) == weights(&swap), "final weights differ from the uninterrupted run");
 }

@@ -87,11 +87,14 @@ impl Page {
     }
 
     /// A page for a `.glb` file, served as it is so its animations and materials come along
-    /// (after checking that armo reads it).
+    /// (after checking that armo reads it: the bytes checked are the bytes served).
     pub fn from_glb_file(path: &Path) -> Result<Self, armo_io::IoError> {
-        let model = armo_io::read_model(path)?;
-        let glb =
-            std::fs::read(path).map_err(|e| armo_io::IoError::Io { path: path.to_owned(), source: e })?;
+        let glb = armo_io::read_bytes(path)?;
+        let parse = |m: String| armo_io::IoError::Parse { path: path.to_owned(), format: "glTF", message: m };
+        let model = armo_io::gltf_from_bytes(&glb, Some(folder_of(path)), &armo_io::Limits::current())
+            .map_err(parse)?
+            .model;
+        model.validate().map_err(|source| armo_io::IoError::Invalid { path: path.to_owned(), source })?;
         let title = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
         Ok(Self {
             glb,
@@ -100,6 +103,11 @@ impl Page {
             vertices: model.mesh.vertex_count(),
         })
     }
+}
+
+/// The folder a file's relative references resolve in.
+fn folder_of(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// The page's routes.

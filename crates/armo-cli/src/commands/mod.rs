@@ -31,10 +31,7 @@ pub fn error_text(error: &anyhow::Error) -> String {
 /// such as a RigNet rig's mesh), and says when writing it also replaces a file beside it that
 /// the user did not name.
 pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<()> {
-    let mut read = Vec::new();
-    for input in inputs {
-        read.extend(armo_io::output_paths(input).unwrap_or_else(|_| vec![input.to_path_buf()]));
-    }
+    let read: Vec<std::path::PathBuf> = inputs.iter().flat_map(|input| armo_io::input_paths(input)).collect();
     for written in armo_io::output_paths(output)? {
         let Ok(real) = written.canonicalize() else { continue };
         if let Some(input) = read.iter().find(|i| i.canonicalize().ok().as_ref() == Some(&real)) {

@@ -66,14 +66,32 @@ pub fn run(args: Args) -> Result<()> {
     if inputs.is_empty() {
         bail!("{}: no mesh files", args.input.display());
     }
+    // Every output is planned before any is written: two inputs with one stem (a.obj, a.ply)
+    // would race for one file, and an output may be another input (-o the input folder).
+    let outputs: Vec<PathBuf> = inputs
+        .iter()
+        .map(|input| out_dir.join(format!("{}.glb", input.file_stem().unwrap_or_default().to_string_lossy())))
+        .collect();
+    for (k, output) in outputs.iter().enumerate() {
+        if let Some(other) = outputs[..k].iter().position(|o| o == output) {
+            bail!(
+                "{} and {} would both be written to {}; rename one",
+                inputs[other].display(),
+                inputs[k].display(),
+                output.display()
+            );
+        }
+        let all: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        super::check_output(output, &all)?;
+    }
     let bar = super::progress(inputs.len(), "rigging");
     let failures: Vec<String> = inputs
         .par_iter()
-        .filter_map(|input| {
-            let stem = input.file_stem().unwrap_or_default().to_string_lossy();
-            let output = out_dir.join(format!("{stem}.glb"));
+        .zip(&outputs)
+        .filter_map(|(input, output)| {
+            let output = output.as_path();
             // One bad file is reported with the others, never the end of the batch.
-            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| rig_file(input, &output)))
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| rig_file(input, output)))
                 .unwrap_or_else(|_| {
                     Err(anyhow!("{}: armo failed on this file (a bug; please report it)", input.display()))
                 });

@@ -63,8 +63,8 @@ pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>, limits: &Limits) -> Re
     let json = document.into_json();
     check_before_validation(&json)?;
     let document = gltf::Document::from_json(json).map_err(|e| e.to_string())?;
-    let buffers = load_buffers(&document, blob, base, limits)?;
-    let buffers: Vec<&[u8]> = buffers.iter().map(Vec::as_slice).collect();
+    let (contents, which) = load_buffers(&document, blob, base, limits)?;
+    let buffers: Vec<&[u8]> = which.iter().map(|&k| contents[k].as_slice()).collect();
     build(&document, &buffers, limits)
 }
 
@@ -91,34 +91,58 @@ fn check_before_validation(json: &gltf_json::Root) -> Result<(), String> {
     Ok(())
 }
 
-/// Every buffer's bytes: the GLB blob, an embedded `data:` URI or a file inside `base`.
+/// Every buffer's bytes (the GLB blob, an embedded `data:` URI or a file inside `base`) as
+/// (distinct contents, which of them each buffer is): buffers naming the same URI share one
+/// read, and all external reads together stay within `limits.max_file_bytes`, so a small file
+/// cannot name one large file many times.
 fn load_buffers(
     document: &gltf::Document,
     mut blob: Option<Vec<u8>>,
     base: Option<&Path>,
     limits: &Limits,
-) -> Result<Vec<Vec<u8>>, String> {
-    let mut out = Vec::new();
+) -> Result<(Vec<Vec<u8>>, Vec<usize>), String> {
+    let mut contents: Vec<Vec<u8>> = Vec::new();
+    let mut by_uri: HashMap<&str, usize> = HashMap::new();
+    let mut which = Vec::new();
+    let mut left = limits.max_file_bytes;
     for buffer in document.buffers() {
-        let data = match buffer.source() {
-            gltf::buffer::Source::Bin => blob
-                .take()
-                .ok_or_else(|| format!("buffer {} names the GLB blob, which is missing", buffer.index()))?,
-            gltf::buffer::Source::Uri(uri) => {
-                read_uri(uri, base, limits).map_err(|e| format!("buffer {}: {e}", buffer.index()))?
+        let index = match buffer.source() {
+            gltf::buffer::Source::Bin => {
+                let data = blob.take().ok_or_else(|| {
+                    format!("buffer {} names the GLB blob, which is missing", buffer.index())
+                })?;
+                contents.push(data);
+                contents.len() - 1
             }
+            gltf::buffer::Source::Uri(uri) => match by_uri.get(uri) {
+                Some(&k) => k,
+                None => {
+                    let budget = Limits { max_file_bytes: left, ..*limits };
+                    let data = read_uri(uri, base, &budget).map_err(|e| {
+                        format!(
+                            "buffer {}: {e} (all buffers share a budget of {} bytes)",
+                            buffer.index(),
+                            limits.max_file_bytes
+                        )
+                    })?;
+                    left = left.saturating_sub(data.len() as u64);
+                    contents.push(data);
+                    by_uri.insert(uri, contents.len() - 1);
+                    contents.len() - 1
+                }
+            },
         };
-        if data.len() < buffer.length() {
+        let held = contents[index].len();
+        if held < buffer.length() {
             return Err(format!(
-                "buffer {} declares {} bytes but holds {}",
+                "buffer {} declares {} bytes but holds {held}",
                 buffer.index(),
-                buffer.length(),
-                data.len()
+                buffer.length()
             ));
         }
-        out.push(data);
+        which.push(index);
     }
-    Ok(out)
+    Ok((contents, which))
 }
 
 /// `gltf` subtracts the header size from the declared length without checking it; reject such
