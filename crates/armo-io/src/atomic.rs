@@ -40,7 +40,8 @@ pub fn write_atomic_all(files: Vec<(PathBuf, Fill<'_>)>) -> Result<(), IoError> 
     if ready.len() == 1 {
         let (path, tmp) = ready.pop().expect("one file");
         tmp.persist(&path).map_err(|e| IoError::io(&path, e.error))?;
-        sync_folder(&path);
+        // Best effort: not every platform can open a folder.
+        let _ = sync_folder(&path);
         return Ok(());
     }
     // Move each existing target aside first, so a failure part-way can restore it.
@@ -66,7 +67,7 @@ pub fn write_atomic_all(files: Vec<(PathBuf, Fill<'_>)>) -> Result<(), IoError> 
         }
     }
     for path in &targets {
-        sync_folder(path);
+        let _ = sync_folder(path);
     }
     // Dropping the backups deletes the replaced files.
     Ok(())
@@ -131,18 +132,18 @@ fn undo(targets: &[PathBuf], backups: &mut [Option<TempPath>], renamed: usize) {
     }
 }
 
-fn folder_of(path: &Path) -> &Path {
+/// The folder `path` lies in (`.` for a bare file name): where its siblings and the files it
+/// names relatively are.
+pub fn folder_of(path: &Path) -> &Path {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     }
 }
 
-/// Makes a rename durable (best effort: not every platform can open a folder).
-fn sync_folder(path: &Path) {
-    if let Ok(dir) = std::fs::File::open(folder_of(path)) {
-        let _ = dir.sync_all();
-    }
+/// Makes renames in `path`'s folder durable.
+pub fn sync_folder(path: &Path) -> std::io::Result<()> {
+    std::fs::File::open(folder_of(path))?.sync_all()
 }
 
 /// Removes `.armo-<pid>-*.tmp` files in `dir` left by processes that no longer run, once per

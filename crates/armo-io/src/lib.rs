@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 
 use armo_core::Model;
 
-pub use atomic::{Fill, write_atomic, write_atomic_all};
+pub use atomic::{Fill, folder_of, sync_folder, write_atomic, write_atomic_all};
 pub use error::IoError;
 pub use gltf_io::read::gltf_from_bytes;
 pub use gltf_io::write::{GlbOptions, glb_bytes};

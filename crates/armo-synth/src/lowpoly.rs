@@ -23,14 +23,19 @@ pub(crate) fn mesh(blueprint: &Blueprint, rng: &mut StdRng) -> (Mesh, Skin) {
             Shape::Capsule { a, b, ra, rb } => {
                 let axis = (b - a).normalize_or(Vec3::Y);
                 let (a, b) = (a - axis * ra * overlap, b + axis * rb * overlap);
-                Prism { a, b, radii: (Vec3::splat(ra), Vec3::splat(rb)), rotation: rotation_to(axis), sides }
+                Prism {
+                    a,
+                    b,
+                    radii: (Vec3::splat(ra), Vec3::splat(rb)),
+                    rotation: Quat::from_rotation_arc(Vec3::Y, axis),
+                    sides,
+                }
             }
             Shape::Ellipsoid { center, radii, rotation } => cuboid(center, radii, rotation),
             Shape::RoundBox { center, half, rotation, .. } => cuboid(center, half, rotation),
         };
         let before = mesh.positions.len();
         prism.append_to(&mut mesh);
-        influences.resize(before, Vec::new());
         influences.extend(
             (before..mesh.positions.len()).map(|_| vec![Influence { joint: part.owner as u32, weight: 1.0 }]),
         );
@@ -96,11 +101,6 @@ fn add_face(mesh: &mut Mesh, corners: &[Vec3], inside: Vec3) {
         let t = [first, first + k, first + k + 1];
         mesh.triangles.push(if outward { t } else { [t[0], t[2], t[1]] });
     }
-}
-
-/// Rotation taking +y to `dir`.
-fn rotation_to(dir: Vec3) -> Quat {
-    Quat::from_rotation_arc(Vec3::Y, dir)
 }
 
 #[cfg(test)]

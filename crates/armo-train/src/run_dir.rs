@@ -236,8 +236,7 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
 
 /// Makes renames in `path`'s folder durable.
 fn sync_folder(path: &Path) -> Result<(), TrainError> {
-    let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::File::open(folder).and_then(|f| f.sync_all()).map_err(|e| TrainError::io(folder, e))
+    armo_io::sync_folder(path).map_err(|e| TrainError::io(armo_io::folder_of(path), e))
 }
 
 pub(crate) fn append(path: &Path, line: &str) -> Result<(), TrainError> {

@@ -162,9 +162,9 @@ fn open_run(
         AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
     let out = &dir.root;
     let started = dir.config().exists();
-    if started {
+    if started && resume {
         let saved = RunConfig::load(&dir.config())?;
-        if resume && (saved.model != run.model || saved.train != run.train || saved.data != run.data) {
+        if saved.model != run.model || saved.train != run.train || saved.data != run.data {
             return Err(TrainError::Config(format!(
                 "{}: the run was started with another config; resume with the same one",
                 dir.config().display()
@@ -181,50 +181,46 @@ fn open_run(
             out.display()
         )));
     }
-    if resume && has_checkpoint {
+    if has_checkpoint && !resume {
+        return Err(TrainError::Config(format!(
+            "{} already holds a run: pass --resume to continue it, or choose another --out",
+            out.display()
+        )));
+    }
+    if has_checkpoint {
         let (model, optimizer, state) = load_checkpoint(dir, run, settings, device)?;
         truncate_logs(dir, state.step)?;
         progress.message(&format!("resuming {} at step {}", out.display(), state.step));
-        Ok((model, optimizer, state))
-    } else {
-        if has_checkpoint {
-            return Err(TrainError::Config(format!(
-                "{} already holds a run: pass --resume to continue it, or choose another --out",
-                out.display()
-            )));
-        }
-        // Nothing to lose: a run killed before its first checkpoint starts again from step 0.
-        if started {
-            progress.message(&format!(
-                "{}: the run there stopped before its first checkpoint; starting it again",
-                out.display()
-            ));
-        }
-        std::fs::create_dir_all(out).map_err(|e| TrainError::io(out, e))?;
-        write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
-        write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
-        write_file(
-            &dir.validation_log(),
-            b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n",
-        )?;
-        device.seed(tc.seed);
-        let model = match &tc.init_from {
-            Some(from) => {
-                let from = RunDir::new(Path::new(from));
-                if RunConfig::load(&from.config())?.model != run.model {
-                    return Err(TrainError::Config(format!(
-                        "train.init_from {}: that run's model config differs from this one's",
-                        from.root.display()
-                    )));
-                }
-                let weights = from.latest_weights()?;
-                progress.message(&format!("starting from the weights of {}", weights.display()));
-                load_weights(&run.model, &weights, device)?
-            }
-            None => ArAe::new(&run.model, device),
-        };
-        Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
+        return Ok((model, optimizer, state));
     }
+    // Nothing to lose: a run killed before its first checkpoint starts again from step 0.
+    if started {
+        progress.message(&format!(
+            "{}: the run there stopped before its first checkpoint; starting it again",
+            out.display()
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| TrainError::io(out, e))?;
+    write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
+    write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
+    write_file(&dir.validation_log(), b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n")?;
+    device.seed(tc.seed);
+    let model = match &tc.init_from {
+        Some(from) => {
+            let from = RunDir::new(Path::new(from));
+            if RunConfig::load(&from.config())?.model != run.model {
+                return Err(TrainError::Config(format!(
+                    "train.init_from {}: that run's model config differs from this one's",
+                    from.root.display()
+                )));
+            }
+            let weights = from.latest_weights()?;
+            progress.message(&format!("starting from the weights of {}", weights.display()));
+            load_weights(&run.model, &weights, device)?
+        }
+        None => ArAe::new(&run.model, device),
+    };
+    Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
 }
 
 /// One optimisation step on a batch split into `shards`: returns the updated model, the mean

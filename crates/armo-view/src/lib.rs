@@ -91,9 +91,10 @@ impl Page {
     pub fn from_glb_file(path: &Path) -> Result<Self, armo_io::IoError> {
         let glb = armo_io::read_bytes(path)?;
         let parse = |m: String| armo_io::IoError::Parse { path: path.to_owned(), format: "glTF", message: m };
-        let model = armo_io::gltf_from_bytes(&glb, Some(folder_of(path)), &armo_io::Limits::current())
-            .map_err(parse)?
-            .model;
+        let model =
+            armo_io::gltf_from_bytes(&glb, Some(armo_io::folder_of(path)), &armo_io::Limits::current())
+                .map_err(parse)?
+                .model;
         model.validate().map_err(|source| armo_io::IoError::Invalid { path: path.to_owned(), source })?;
         let title = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
         Ok(Self {
@@ -103,11 +104,6 @@ impl Page {
             vertices: model.mesh.vertex_count(),
         })
     }
-}
-
-/// The folder a file's relative references resolve in.
-fn folder_of(path: &Path) -> &Path {
-    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
 /// The page's routes.

@@ -22,8 +22,8 @@ enum What {
         count: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Generator style: smooth, lowpoly or mix.
-        #[arg(long, default_value = "smooth")]
+        /// Generator style.
+        #[arg(long, default_value = armo_synth::Style::Smooth.as_str(), value_parser = clap::builder::PossibleValuesParser::new(armo_synth::Style::ALL.map(armo_synth::Style::as_str)))]
         style: String,
         /// Also print the same statistics for the real models of this folder (manifest.csv).
         #[arg(long)]

@@ -37,21 +37,21 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let skeleton = skeleton_method(&args.method)?;
     let skinning = skinning_method(&args.skinning, &args.gvb.options())?;
-    let rig_file = |input: &Path, output: &Path| -> Result<()> {
-        super::check_output(output, &[input])?;
+    // Rigs `input` into `output` (already checked not to replace an input); returns the joints.
+    let rig_file = |input: &Path, output: &Path| -> Result<usize> {
         let mesh = armo_io::read_model(input)?.mesh;
         let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref())
             .with_context(|| format!("{}: rigging failed", input.display()))?;
         armo_io::write_model(&model, output)?;
-        Ok(())
+        Ok(model.skeleton().map_or(0, |s| s.len()))
     };
     if !args.input.is_dir() {
         let output = args.output.unwrap_or_else(|| {
             let stem = args.input.file_stem().unwrap_or_default().to_string_lossy();
             args.input.with_file_name(format!("{stem}_rigged.glb"))
         });
-        rig_file(&args.input, &output)?;
-        let joints = armo_io::read_model(&output)?.skeleton().map_or(0, |s| s.len());
+        super::check_output(&output, &[&args.input])?;
+        let joints = rig_file(&args.input, &output)?;
         eprintln!("wrote {} ({joints} joints)", output.display());
         return Ok(());
     }
@@ -72,6 +72,7 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|input| out_dir.join(format!("{}.glb", input.file_stem().unwrap_or_default().to_string_lossy())))
         .collect();
+    let all: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     for (k, output) in outputs.iter().enumerate() {
         if let Some(other) = outputs[..k].iter().position(|o| o == output) {
             bail!(
@@ -81,7 +82,6 @@ pub fn run(args: Args) -> Result<()> {
                 output.display()
             );
         }
-        let all: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
         super::check_output(output, &all)?;
     }
     let bar = super::progress(inputs.len(), "rigging");

@@ -34,7 +34,7 @@ pub struct Args {
     /// smooth: welded organic surfaces with blended weights; lowpoly: box-built, flat-shaded,
     /// unwelded parts skinned rigidly, as game models are; mix: each model one or the other
     /// (--lowpoly-share of them low-poly).
-    #[arg(long, default_value = "smooth", value_parser = ["smooth", "lowpoly", "mix"])]
+    #[arg(long, default_value = Style::Smooth.as_str(), value_parser = clap::builder::PossibleValuesParser::new(Style::ALL.map(Style::as_str)))]
     style: String,
     /// With --style mix, the share of low-poly models.
     #[arg(long, default_value_t = 0.5)]

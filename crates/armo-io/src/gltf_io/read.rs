@@ -37,11 +37,8 @@ impl Format for Gltf {
 
     fn read(&self, path: &Path, limits: &Limits) -> Result<Imported, IoError> {
         let bytes = read_regular_file(path, limits.max_file_bytes)?;
-        let base = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        gltf_from_bytes(&bytes, Some(base), limits).map_err(|m| IoError::parse(path, "glTF", m))
+        gltf_from_bytes(&bytes, Some(crate::folder_of(path)), limits)
+            .map_err(|m| IoError::parse(path, "glTF", m))
     }
 
     fn write(&self, model: &Model, path: &Path) -> Result<(), IoError> {
