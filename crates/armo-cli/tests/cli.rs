@@ -195,6 +195,99 @@ fn errors_say_each_thing_once_and_limits_can_be_raised() {
     assert!(armo(&["inspect", obj.to_str().unwrap(), "--max-vertices", "5000"]).status.success());
 }
 
+/// A tiny ArAE run (6 steps) in `dir`, for the rigger tests.
+fn tiny_arae(dir: &Path) -> PathBuf {
+    let config = dir.join("arae.json");
+    std::fs::write(
+        &config,
+        r#"{
+  "model": { "bins": 256, "max_joints": 24, "d_model": 32, "heads": 2, "encoder_layers": 1,
+             "decoder_layers": 1, "latent_tokens": 4, "latent_channels": 8, "frequency_bands": 4,
+             "mlp_ratio": 2 },
+  "data": { "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24 },
+  "train": { "seed": 1, "steps": 6, "batch_size": 4, "learning_rate": 0.003, "warmup_steps": 2,
+             "min_learning_rate": 0.0001, "weight_decay": 0.01, "beta1": 0.9, "beta2": 0.99,
+             "clip_norm": 1.0, "log_every": 1, "validate_every": 100, "checkpoint_every": 6,
+             "validation_skeletons": 0, "parallel_shards": 1 }
+}"#,
+    )
+    .unwrap();
+    let run = dir.join("arae");
+    let out = armo(&["train", "arae", "--config", config.to_str().unwrap(), "--out", run.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    run
+}
+
+#[test]
+fn train_a_tiny_rigger_then_rig_a_file_and_a_folder_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let arae = tiny_arae(dir.path());
+    let config = dir.path().join("rig.json");
+    std::fs::write(
+        &config,
+        format!(
+            r#"{{
+  "model": {{ "points": 64, "point_bands": 2, "d_model": 16, "heads": 2, "point_tokens": 4, "point_layers": 1,
+             "layers": 1, "mlp_ratio": 2, "latent_tokens": 4, "latent_channels": 8, "timesteps": 50,
+             "condition_dropout": 0.1 }},
+  "arae": {arae:?},
+  "data": {{ "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24,
+            "mirror_probability": 0.5, "lowpoly_share": 0.5, "stats_examples": 8,
+            "synth_resolution": [16, 20] }},
+  "train": {{ "seed": 1, "steps": 4, "batch_size": 4, "learning_rate": 0.003, "warmup_steps": 1,
+             "min_learning_rate": 0.0001, "weight_decay": 0.01, "beta1": 0.9, "beta2": 0.99,
+             "clip_norm": 1.0, "log_every": 1, "validate_every": 4, "checkpoint_every": 2,
+             "validation_skeletons": 2, "parallel_shards": 2 }}
+}}"#
+        ),
+    )
+    .unwrap();
+    let run = dir.path().join("rig");
+    let (config, run_str) = (config.to_str().unwrap(), run.to_str().unwrap());
+    let first = armo(&["train", "rig", "--config", config, "--out", run_str, "--stop-after", "2"]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let resumed = armo(&["train", "rig", "--config", config, "--out", run_str, "--resume"]);
+    assert!(resumed.status.success(), "{}", text(&resumed.stderr));
+    for file in ["model.safetensors", "arae.safetensors", "arae.json", "latent_stats.json", "validation.csv"]
+    {
+        assert!(run.join(file).is_file(), "{file}");
+    }
+    let log = std::fs::read_to_string(run.join("log.csv")).unwrap();
+    assert_eq!(log.lines().count(), 1 + 4, "one row per step, none repeated by the resume");
+
+    // One file, then a folder of two, rigged with the tiny model.
+    let out_file = dir.path().join("dino.glb");
+    let mesh = example("dino.obj");
+    let rigged = armo(&["rig", mesh.to_str().unwrap(), "--model", run_str, "-o", out_file.to_str().unwrap()]);
+    assert!(rigged.status.success(), "{}", text(&rigged.stderr));
+    let back = armo(&["inspect", out_file.to_str().unwrap(), "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&back.stdout).unwrap();
+    assert_eq!(json["vertices"], 3067);
+    assert_eq!(json["unweighted_vertices"], 0, "{json}");
+    let inputs = dir.path().join("meshes");
+    std::fs::create_dir(&inputs).unwrap();
+    std::fs::copy(&mesh, inputs.join("a.obj")).unwrap();
+    std::fs::copy(&mesh, inputs.join("b.obj")).unwrap();
+    let outputs = dir.path().join("rigged");
+    let batch = armo(&["rig", inputs.to_str().unwrap(), "--model", run_str, "-o", outputs.to_str().unwrap()]);
+    assert!(batch.status.success(), "{}", text(&batch.stderr));
+    assert!(outputs.join("a.glb").is_file() && outputs.join("b.glb").is_file());
+
+    // A folder that is not a model is a clear error, and nothing is written.
+    let not_model = dir.path().join("nothing.glb");
+    let bad = armo(&[
+        "rig",
+        mesh.to_str().unwrap(),
+        "--model",
+        dir.path().to_str().unwrap(),
+        "-o",
+        not_model.to_str().unwrap(),
+    ]);
+    assert!(!bad.status.success());
+    assert!(text(&bad.stderr).contains("config.json"), "{}", text(&bad.stderr));
+    assert!(!not_model.exists());
+}
+
 #[test]
 fn rig_a_file_into_a_glb_that_reads_back() {
     let dir = tempfile::tempdir().unwrap();

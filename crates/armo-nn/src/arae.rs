@@ -7,7 +7,7 @@
 //! back to the model width), then BOS, then the skeleton tokens; it is trained by next-token
 //! cross-entropy with EOS as the last target.
 
-use burn::module::{Module, ModuleVisitor, Param};
+use burn::module::{Module, Param};
 use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::log_softmax;
 use burn::tensor::{Bool, Device, Int, Tensor};
@@ -15,7 +15,7 @@ use burn::tensor::{Bool, Device, Int, Tensor};
 use crate::batch::Batch;
 use crate::config::ArAeConfig;
 use crate::features::feature_width;
-use crate::nn::{Block, CrossBlock};
+use crate::nn::{Block, CrossBlock, draw_parameters};
 
 #[derive(Module, Debug)]
 pub struct ArAe {
@@ -70,15 +70,7 @@ impl ArAe {
             heads: config.heads,
             frequency_bands: config.frequency_bands,
         };
-        // burn draws a parameter's initial value when it is first used; draw them all now, in
-        // field order, so the weights depend on the seed alone and not on what touches them first.
-        struct Draw;
-        impl ModuleVisitor for Draw {
-            fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-                param.val();
-            }
-        }
-        model.visit(&mut Draw);
+        draw_parameters(&model);
         model
     }
 

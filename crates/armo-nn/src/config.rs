@@ -75,3 +75,82 @@ impl ArAeConfig {
         Ok(())
     }
 }
+
+/// The learned rigger's sizes (paper §4.2, Fig. 3b): a point encoder over the mesh's surface
+/// points, and a denoiser that predicts an ArAE latent from them by diffusion.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DenoiserConfig {
+    /// Surface points the encoder reads (paper: 1,024).
+    pub points: usize,
+    /// Sin/cos frequency bands per point coordinate.
+    pub point_bands: usize,
+    /// Width of every layer of the point encoder and the denoiser.
+    pub d_model: usize,
+    pub heads: usize,
+    /// Learnable queries that cross-attend to the points: the shape's tokens.
+    pub point_tokens: usize,
+    /// Self-attention layers over the shape tokens.
+    pub point_layers: usize,
+    /// Denoiser layers (self-attention over the latent, cross-attention to the shape, MLP).
+    pub layers: usize,
+    pub mlp_ratio: usize,
+    /// The ArAE latent's size (M × C); must match the ArAE the rigger decodes with.
+    pub latent_tokens: usize,
+    pub latent_channels: usize,
+    /// Diffusion steps T of the forward process (cosine schedule).
+    pub timesteps: usize,
+    /// Probability that training drops the shape (classifier-free guidance learns the
+    /// unconditional model from these).
+    pub condition_dropout: f64,
+}
+
+impl DenoiserConfig {
+    /// A network that trains in seconds: for tests and smoke runs.
+    pub fn tiny(arae: &ArAeConfig) -> Self {
+        DenoiserConfig {
+            points: 128,
+            point_bands: 4,
+            d_model: 32,
+            heads: 2,
+            point_tokens: 8,
+            point_layers: 1,
+            layers: 2,
+            mlp_ratio: 2,
+            latent_tokens: arae.latent_tokens,
+            latent_channels: arae.latent_channels,
+            timesteps: 100,
+            condition_dropout: 0.1,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        if self.d_model == 0 || self.heads == 0 || !self.d_model.is_multiple_of(self.heads) {
+            return Err(format!(
+                "d_model {} must be a positive multiple of heads {}",
+                self.d_model, self.heads
+            ));
+        }
+        if self.points == 0 || self.point_tokens == 0 || self.layers == 0 || self.mlp_ratio == 0 {
+            return Err("points, point_tokens, layers and mlp_ratio must be positive".into());
+        }
+        if self.latent_tokens == 0 || self.latent_channels == 0 || self.timesteps < 2 {
+            return Err("latent_tokens, latent_channels must be positive and timesteps ≥ 2".into());
+        }
+        if !(0.0..1.0).contains(&self.condition_dropout) {
+            return Err("condition_dropout must be in [0, 1)".into());
+        }
+        Ok(())
+    }
+
+    /// Whether latents of `arae` are what this denoiser predicts.
+    pub fn fits(&self, arae: &ArAeConfig) -> Result<(), String> {
+        if (self.latent_tokens, self.latent_channels) != (arae.latent_tokens, arae.latent_channels) {
+            return Err(format!(
+                "the denoiser predicts {}×{} latents but the ArAE's are {}×{}",
+                self.latent_tokens, self.latent_channels, arae.latent_tokens, arae.latent_channels
+            ));
+        }
+        Ok(())
+    }
+}

@@ -2,7 +2,7 @@
 //! fused `attention` op (flash attention on Flex at inference; differentiable under autodiff),
 //! and a key/value cache for incremental decoding.
 
-use burn::module::Module;
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::nn::{Gelu, LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::module::attention;
 use burn::tensor::ops::AttentionModuleOptions;
@@ -155,4 +155,16 @@ impl CrossBlock {
         let x = x + self.attention.forward(q, c, mask, false);
         x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
     }
+}
+
+/// Draws every parameter of `module` now, in field order, so that its initial weights depend on
+/// the device seed alone (burn draws a parameter lazily, when it is first used).
+pub fn draw_parameters<M: Module>(module: &M) {
+    struct Draw;
+    impl ModuleVisitor for Draw {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            param.val();
+        }
+    }
+    module.visit(&mut Draw);
 }

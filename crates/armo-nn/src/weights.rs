@@ -1,36 +1,43 @@
 //! Inference weights as safetensors (burn's Linear layout `[in, out]`): to bytes, which the
-//! caller writes with its atomic writer, and back from a file.
+//! caller writes with its atomic writer, and back from a file or from bytes.
 
 use std::path::Path;
 
+use burn::module::Module;
 use burn::store::{ModuleSnapshot, SafetensorsStore};
 use burn::tensor::Device;
 
 use crate::{ArAe, ArAeConfig, NetworkError};
 
 /// The weights of `model` as a safetensors file's bytes.
-pub fn weights_bytes(model: &ArAe) -> Result<Vec<u8>, NetworkError> {
+pub fn weights_bytes<M: Module + ModuleSnapshot>(model: &M) -> Result<Vec<u8>, NetworkError> {
     let mut store = SafetensorsStore::from_bytes(None);
     model.save_into(&mut store).map_err(|e| NetworkError::Weights(e.to_string()))?;
     store.get_bytes().map_err(|e| NetworkError::Weights(e.to_string()))
 }
 
-/// Loads weights saved from [`weights_bytes`] into a model built from `config` on `device`.
+/// Loads an ArAE saved by [`weights_bytes`] into a model built from `config` on `device`.
 pub fn load_weights(config: &ArAeConfig, path: &Path, device: &Device) -> Result<ArAe, NetworkError> {
-    if !path.exists() {
-        return Err(NetworkError::io(
-            path,
-            std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
-        ));
-    }
-    let mut model = ArAe::new(config, device);
-    let mut store = SafetensorsStore::from_file(path);
-    let result =
-        model.load_from(&mut store).map_err(|e| NetworkError::Weights(format!("{}: {e}", path.display())))?;
+    load_module(ArAe::new(config, device), path)
+}
+
+/// `model` with the weights of the safetensors file at `path`, which must fit it exactly.
+pub fn load_module<M: Module + ModuleSnapshot>(model: M, path: &Path) -> Result<M, NetworkError> {
+    let bytes = std::fs::read(path).map_err(|e| NetworkError::io(path, e))?;
+    load_module_bytes(model, bytes, &path.display().to_string())
+}
+
+/// As [`load_module`], from the file's bytes; `name` says where they came from in errors.
+pub fn load_module_bytes<M: Module + ModuleSnapshot>(
+    mut model: M,
+    bytes: Vec<u8>,
+    name: &str,
+) -> Result<M, NetworkError> {
+    let mut store = SafetensorsStore::from_bytes(Some(bytes));
+    let result = model.load_from(&mut store).map_err(|e| NetworkError::Weights(format!("{name}: {e}")))?;
     if !result.errors.is_empty() || !result.missing.is_empty() {
         return Err(NetworkError::Weights(format!(
-            "{}: does not fit this model ({} missing, {} errors)",
-            path.display(),
+            "{name}: does not fit this model ({} missing, {} errors)",
             result.missing.len(),
             result.errors.len()
         )));

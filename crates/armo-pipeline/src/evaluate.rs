@@ -2,10 +2,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use armo_core::Model;
+use armo_core::lbs::{deform, pose_transforms, posed_skeleton, random_rotations};
 use armo_eval::{Row, Table, skeleton_metrics, skin_metrics};
 use armo_io::manifest::{Manifest, ManifestEntry};
 use armo_skeleton::SkeletonMethod;
 use armo_skin::SkinningMethod;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
 use rayon::prelude::*;
 
 /// The ground-truth models: a folder with `manifest.csv` (docs/protocol §6), or any folder of rigged
@@ -22,9 +25,8 @@ impl GroundTruth {
             scan(dir)?
         };
         if let Some(split) = split {
-            if manifest.entries.iter().all(|e| e.split.is_none()) {
-                bail!("{}: the manifest has no split column; --split needs a dataset", dir.display());
-            }
+            // The split training uses, where the manifest has none of its own.
+            manifest.assign_missing_splits();
             manifest.entries.retain(|e| e.split.as_deref() == Some(split));
         }
         if manifest.entries.is_empty() {
@@ -70,6 +72,34 @@ pub enum EvalSource<'a> {
     Methods { skeleton: Option<&'a dyn SkeletonMethod>, skinning: Option<&'a dyn SkinningMethod> },
 }
 
+/// Random poses each GT model is also measured in, besides its rest pose (methods only): the GT
+/// mesh is deformed by its own weights and the GT skeleton posed with it, every joint turned by
+/// axis-angle components uniform in ±`degrees` (the pose augmentation of training), from a seed
+/// fixed per model and pose.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Poses {
+    pub count: usize,
+    pub degrees: f32,
+}
+
+/// `gt` in pose `k` of [`Poses`] (0 = rest).
+fn posed(mut gt: Model, id: &str, k: usize, poses: Poses) -> Model {
+    let Some(rig) = gt.rig.as_mut() else { return gt };
+    if k == 0 {
+        return gt;
+    }
+    // FNV-1a of the id: a seed that does not depend on the order models are listed in.
+    let hash =
+        id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
+    let mut rng = StdRng::seed_from_u64(hash ^ k as u64);
+    let rotations = random_rotations(&mut rng, rig.skeleton.len(), poses.degrees.to_radians());
+    let transforms = pose_transforms(&rig.skeleton, &rotations);
+    gt.mesh.positions = deform(&gt.mesh.positions, &rig.skin, &transforms);
+    gt.mesh.normals = None;
+    rig.skeleton = posed_skeleton(&rig.skeleton, &transforms);
+    gt
+}
+
 fn prediction_path(dir: &Path, entry: &ManifestEntry) -> Option<PathBuf> {
     let rel = Path::new(&entry.file);
     let mut candidates: Vec<PathBuf> =
@@ -79,16 +109,22 @@ fn prediction_path(dir: &Path, entry: &ManifestEntry) -> Option<PathBuf> {
     candidates.into_iter().find(|c| c.is_file())
 }
 
-fn evaluate_one(gt_dir: &Manifest, entry: &ManifestEntry, source: &EvalSource, with_skin: bool) -> Row {
+fn evaluate_one(
+    gt_dir: &Manifest,
+    entry: &ManifestEntry,
+    pose: (usize, Poses),
+    source: &EvalSource,
+    with_skin: bool,
+) -> Row {
     let mut row = Row {
-        id: entry.id.clone(),
+        id: if pose.0 == 0 { entry.id.clone() } else { format!("{} pose {}", entry.id, pose.0) },
         category: entry.category.clone(),
         skeleton: None,
         skin: None,
         error: None,
     };
     let result = (|| -> Result<()> {
-        let gt = armo_io::read_model(&gt_dir.path_of(entry))?;
+        let gt = posed(armo_io::read_model(&gt_dir.path_of(entry))?, &entry.id, pose.0, pose.1);
         let gt_rig = gt.rig.as_ref().ok_or_else(|| anyhow!("ground truth has no skeleton"))?;
         match source {
             EvalSource::Predictions(dir) => {
@@ -127,14 +163,21 @@ fn evaluate_one(gt_dir: &Manifest, entry: &ManifestEntry, source: &EvalSource, w
     row
 }
 
-/// Evaluates `source` on every GT model (in parallel); `tick` is called once per model done.
-pub fn evaluate(gt: &GroundTruth, source: &EvalSource, with_skin: bool, tick: &(dyn Fn() + Sync)) -> Table {
-    let rows = gt
-        .manifest
-        .entries
+/// Evaluates `source` on every GT model (in parallel), at rest and in `poses`; `tick` is called
+/// once per model and pose done.
+pub fn evaluate(
+    gt: &GroundTruth,
+    source: &EvalSource,
+    poses: Poses,
+    with_skin: bool,
+    tick: &(dyn Fn() + Sync),
+) -> Table {
+    let jobs: Vec<(&ManifestEntry, usize)> =
+        gt.manifest.entries.iter().flat_map(|e| (0..=poses.count).map(move |k| (e, k))).collect();
+    let rows = jobs
         .par_iter()
-        .map(|entry| {
-            let row = evaluate_one(&gt.manifest, entry, source, with_skin);
+        .map(|&(entry, k)| {
+            let row = evaluate_one(&gt.manifest, entry, (k, poses), source, with_skin);
             tick();
             row
         })

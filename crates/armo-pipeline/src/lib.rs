@@ -7,19 +7,38 @@ pub mod bench;
 mod evaluate;
 mod methods;
 
+use std::time::{Duration, Instant};
+
 use anyhow::Result;
 use armo_core::{Mesh, Model, Rig};
 use armo_skeleton::SkeletonMethod;
 use armo_skin::SkinningMethod;
 
-pub use evaluate::{EvalSource, GroundTruth, evaluate};
-pub use methods::{SkinningOptions, skeleton_method, skeleton_methods, skinning_method, skinning_methods};
+pub use evaluate::{EvalSource, GroundTruth, Poses, evaluate};
+pub use methods::{
+    SkeletonOptions, SkinningOptions, skeleton_method, skeleton_methods, skinning_method, skinning_methods,
+};
 
-/// A rigged copy of `mesh`: a skeleton from `skeleton`, weights from `skinning`.
-pub fn rig(mesh: &Mesh, skeleton: &dyn SkeletonMethod, skinning: &dyn SkinningMethod) -> Result<Model> {
+/// How long each stage of [`rig`] took.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RigTiming {
+    pub skeleton: Duration,
+    pub skinning: Duration,
+}
+
+/// A rigged copy of `mesh`: a skeleton from `skeleton`, weights from `skinning`; checked whole, so
+/// an invalid rig is an error and never a file.
+pub fn rig(
+    mesh: &Mesh,
+    skeleton: &dyn SkeletonMethod,
+    skinning: &dyn SkinningMethod,
+) -> Result<(Model, RigTiming)> {
+    let start = Instant::now();
     let bones = skeleton.skeleton(mesh)?;
+    let after_skeleton = Instant::now();
     let skin = skinning.skin(mesh, &bones)?;
+    let timing = RigTiming { skeleton: after_skeleton - start, skinning: after_skeleton.elapsed() };
     let model = Model { mesh: mesh.clone(), rig: Some(Rig { skeleton: bones, skin }) };
     model.validate()?;
-    Ok(model)
+    Ok((model, timing))
 }

@@ -1,15 +1,84 @@
 //! Methods by name, from one registry per seam (as `armo_io::formats()` lists formats): each
-//! method's name is the one its `name()` gives, written once, and the first entry is the default.
+//! skinning method's name is the one its `name()` gives, written once, and the first entry is the
+//! default. Skeleton methods are listed with their names, since building the learned one loads a
+//! model (a test checks the names against `name()`).
 
-use anyhow::{Result, bail};
-use armo_skeleton::{Geometric, SkeletonMethod};
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use armo_skeleton::{Geometric, Learned, SkeletonMethod};
 use armo_skin::{GeodesicVoxelBinding, InverseDistance, NearestBone, SkinningMethod};
 
-type SkeletonFactory = fn() -> Box<dyn SkeletonMethod>;
+type SkeletonFactory = fn(&SkeletonOptions) -> Result<Box<dyn SkeletonMethod>>;
 type SkinningFactory = fn(&SkinningOptions) -> Result<Box<dyn SkinningMethod>>;
 
-/// Every skeleton method, the default first.
-const SKELETON: &[SkeletonFactory] = &[|| Box::new(Geometric::default())];
+/// Every skeleton method with its name, the default first.
+const SKELETON: &[(&str, SkeletonFactory)] =
+    &[("learned", learned), ("geometric", |_| Ok(Box::new(Geometric::default())))];
+
+/// Overrides of the learned rigger's defaults.
+#[derive(Clone, Debug)]
+pub struct SkeletonOptions {
+    /// A model folder (a `armo train rig` run); the shipped model without.
+    pub model: Option<PathBuf>,
+    /// Seeds the surface points and the diffusion noise.
+    pub seed: u64,
+    /// Latents sampled; the skeleton that fits the mesh best is kept.
+    pub candidates: usize,
+    /// DDIM steps.
+    pub steps: usize,
+    /// Classifier-free guidance scale (1 = none).
+    pub guidance: f32,
+    /// Joint count bounds of the decoded skeleton (at most: the model's cap without).
+    pub min_joints: usize,
+    pub max_joints: Option<usize>,
+}
+
+impl Default for SkeletonOptions {
+    fn default() -> Self {
+        let sampler = armo_nn::SamplerOptions::default();
+        Self {
+            model: None,
+            seed: 0,
+            candidates: 1,
+            steps: sampler.steps,
+            guidance: sampler.guidance,
+            min_joints: 1,
+            max_joints: None,
+        }
+    }
+}
+
+fn learned(options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
+    let mut method = match &options.model {
+        Some(dir) => Learned::new(
+            armo_nn::Rigger::load(dir)
+                .with_context(|| format!("{}: cannot load the model", dir.display()))?,
+        ),
+        None => Learned::shipped().context("the shipped model does not load (a bug; please report it)")?,
+    };
+    if !(1..=16).contains(&options.candidates) {
+        bail!("--candidates must be between 1 and 16");
+    }
+    if !(1..=1000).contains(&options.steps) {
+        bail!("--steps must be between 1 and 1000");
+    }
+    if !(0.0..=10.0).contains(&options.guidance) {
+        bail!("--guidance must be between 0 and 10");
+    }
+    let cap = method.options.decode.max_joints;
+    let max_joints = options.max_joints.unwrap_or(cap);
+    if options.min_joints < 1 || options.min_joints > max_joints || max_joints > cap {
+        bail!("joint counts need 1 ≤ --min-joints ≤ --max-joints ≤ {cap} (this model's cap)");
+    }
+    method.point_seed = options.seed;
+    method.options.candidates = options.candidates;
+    method.options.sampler =
+        armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };
+    method.options.decode.min_joints = options.min_joints;
+    method.options.decode.max_joints = max_joints;
+    Ok(Box::new(method))
+}
 
 /// Every skinning method, the default first.
 const SKINNING: &[SkinningFactory] =
@@ -17,7 +86,7 @@ const SKINNING: &[SkinningFactory] =
 
 /// Names accepted by [`skeleton_method`], the default first.
 pub fn skeleton_methods() -> Vec<&'static str> {
-    SKELETON.iter().map(|make| make().name()).collect()
+    SKELETON.iter().map(|(name, _)| *name).collect()
 }
 
 /// Names accepted by [`skinning_method`], the default first.
@@ -28,9 +97,9 @@ pub fn skinning_methods() -> Vec<&'static str> {
         .collect()
 }
 
-pub fn skeleton_method(name: &str) -> Result<Box<dyn SkeletonMethod>> {
-    match SKELETON.iter().map(|make| make()).find(|m| m.name() == name) {
-        Some(method) => Ok(method),
+pub fn skeleton_method(name: &str, options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
+    match SKELETON.iter().find(|(n, _)| *n == name) {
+        Some((_, make)) => make(options),
         None => bail!("unknown skeleton method {name:?}; choose one of {}", skeleton_methods().join(", ")),
     }
 }
@@ -67,4 +136,16 @@ fn gvb(options: &SkinningOptions) -> Result<Box<dyn SkinningMethod>> {
         bail!("GVB max influences must be between 1 and 8");
     }
     Ok(Box::new(gvb))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_skeleton_method_is_listed_under_its_own_name() {
+        for (name, make) in SKELETON {
+            assert_eq!(make(&SkeletonOptions::default()).unwrap().name(), *name);
+        }
+    }
 }

@@ -1,14 +1,17 @@
 //! armo-skeleton owns the step from a mesh to a skeleton. Every method implements
-//! [`SkeletonMethod`]; today that is the [`Geometric`] baseline (voxels, a geodesic level-set
-//! graph, simplification), the category-agnostic floor that learned methods must beat.
+//! [`SkeletonMethod`]: the [`Learned`] rigger (point encoder + latent diffusion + ArAE decoder,
+//! with the model shipped in `models/default`), and the [`Geometric`] baseline (voxels, a geodesic
+//! level-set graph, simplification), the category-agnostic floor that learned methods must beat.
 //! Methods work in model space (docs/protocol §1) and return skeletons in the mesh's own space.
 
 mod geometric;
+pub mod learned;
 
 use armo_core::{Mesh, Skeleton};
 use thiserror::Error;
 
 pub use geometric::Geometric;
+pub use learned::Learned;
 
 #[derive(Debug, Error)]
 pub enum RigError {
@@ -16,6 +19,8 @@ pub enum RigError {
     NoVolume,
     #[error("the mesh is empty")]
     EmptyMesh,
+    #[error("the learned rigger decoded no valid skeleton")]
+    Decode,
 }
 
 /// A way to put a skeleton into a mesh.

@@ -17,7 +17,7 @@
 //! bones with the same falloff, so no vertex is left unweighted.
 
 use armo_core::{Influence, Mesh, Normalization, Skeleton, Skin, Vec3, top_k_of};
-use armo_geom::{BucketQueue, VoxelGrid};
+use armo_geom::{BucketQueue, SurfaceQuery, VoxelGrid};
 
 use crate::{Segment, SkinningError, SkinningMethod, check, owned_segments};
 
@@ -116,6 +116,18 @@ impl GeodesicVoxelBinding {
     }
 }
 
+/// The solid voxel nearest `p`: its own voxel when solid, else found from the mesh point nearest
+/// `p` (the solid shell lies on the surface), so a point far outside costs one BVH query and a
+/// short shell search rather than a search of the whole grid.
+fn solid_near(grid: &VoxelGrid, surface: Option<&SurfaceQuery>, p: Vec3) -> Option<usize> {
+    let own = grid.voxel_of(p);
+    if grid.is_solid(grid.index(own)) {
+        return Some(grid.index(own));
+    }
+    let start = surface.map_or(own, |s| grid.voxel_of(s.closest_point(p)));
+    nearest_solid(grid, start)
+}
+
 /// The nearest solid voxel to `c` (searching cubic shells outwards).
 fn nearest_solid(grid: &VoxelGrid, c: [usize; 3]) -> Option<usize> {
     if grid.is_solid(grid.index(c)) {
@@ -165,7 +177,9 @@ impl SkinningMethod for GeodesicVoxelBinding {
         let vertices = space.apply_all(&mesh.positions);
         let bones = Skeleton { positions: space.apply_all(&skeleton.positions), ..skeleton.clone() };
         let segments = owned_segments(&bones);
-        let grid = VoxelGrid::solid(&Mesh::new(vertices.clone(), mesh.triangles.clone()), self.resolution);
+        let local = Mesh::new(vertices.clone(), mesh.triangles.clone());
+        let grid = VoxelGrid::solid(&local, self.resolution);
+        let surface = SurfaceQuery::new(&local);
 
         let mut slot = vec![NO_SLOT; grid.cells.len()];
         let mut cell_of_slot = Vec::new();
@@ -186,7 +200,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
         let mut labels = Labels::new(cell_of_slot.len(), k);
         let mut queue = BucketQueue::new(0.25 * grid.voxel);
         for seg in &segments {
-            for cell in rasterize(&grid, seg) {
+            for cell in rasterize(&grid, surface.as_ref(), seg) {
                 let v = slot[cell] as usize;
                 push(
                     &mut labels,
@@ -215,7 +229,7 @@ impl SkinningMethod for GeodesicVoxelBinding {
         let influences = vertices
             .iter()
             .map(|&p| {
-                let reached = nearest_solid(&grid, grid.voxel_of(p)).map(|cell| {
+                let reached = solid_near(&grid, surface.as_ref(), p).map(|cell| {
                     let offset = p.distance(grid.center(grid.coords(cell)));
                     labels.get(slot[cell] as usize).map(|(d, j)| (j as u32, d + offset)).collect::<Vec<_>>()
                 });
@@ -246,10 +260,10 @@ fn euclidean(segments: &[Segment], joints: usize, p: Vec3) -> Vec<(u32, f32)> {
 
 /// Solid voxels covering a segment, sampled every half voxel; samples outside the solid snap
 /// to the nearest solid voxel.
-fn rasterize(grid: &VoxelGrid, seg: &Segment) -> Vec<usize> {
+fn rasterize(grid: &VoxelGrid, surface: Option<&SurfaceQuery>, seg: &Segment) -> Vec<usize> {
     let n = ((seg.b - seg.a).length() / (0.5 * grid.voxel)).ceil().max(1.0) as usize;
     let mut cells: Vec<usize> = (0..=n)
-        .filter_map(|i| nearest_solid(grid, grid.voxel_of(seg.a + (seg.b - seg.a) * (i as f32 / n as f32))))
+        .filter_map(|i| solid_near(grid, surface, seg.a + (seg.b - seg.a) * (i as f32 / n as f32)))
         .collect();
     cells.sort_unstable();
     cells.dedup();

@@ -10,6 +10,7 @@
 pub mod bench;
 pub mod config;
 pub mod dataset;
+pub mod rig;
 pub mod run_dir;
 pub mod train;
 pub mod training_set;
@@ -18,8 +19,12 @@ pub mod validation;
 use std::path::{Path, PathBuf};
 
 pub use config::{DataConfig, RunConfig, TrainConfig};
+pub use rig::{RigRunConfig, RigTask, RigTrainingSet, ShapeSet};
 pub use run_dir::{RunDir, load_run};
-pub use train::{Progress, Quiet, TrainJob, TrainSummary, learning_rate, train, train_step};
+pub use train::{
+    Progress, Quiet, RunPlan, Task, TrainJob, TrainSummary, learning_rate, optimization_step, train,
+    train_step, train_task,
+};
 pub use training_set::{HeldOut, TrainingSet, held_out_real};
 pub use validation::{Reconstruction, ValidationScore, ValidationSet, validate};
 

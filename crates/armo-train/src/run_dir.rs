@@ -8,11 +8,12 @@ use std::path::{Path, PathBuf};
 
 use armo_nn::{AdamW, AdamWSettings, ArAe, load_weights, weights_bytes};
 use burn::module::Module;
+use burn::store::ModuleSnapshot;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::config::RunConfig;
+use crate::config::{RunConfig, TrainConfig};
 use crate::train::Progress;
 use crate::validation::ValidationScore;
 
@@ -26,7 +27,7 @@ pub(crate) struct TrainState {
 }
 
 /// Weights file name, in a run folder and in its checkpoint.
-const WEIGHTS: &str = "model.safetensors";
+pub(crate) const WEIGHTS: &str = "model.safetensors";
 const OPTIMIZER: &str = "optimizer.safetensors";
 const STATE: &str = "state.json";
 
@@ -94,7 +95,7 @@ pub(crate) fn record_validation(
 
 /// Saves inference weights (safetensors, burn's Linear layout `[in, out]`), atomically and
 /// durably.
-pub fn save_weights(model: &ArAe, path: &Path) -> Result<(), TrainError> {
+pub fn save_weights<M: Module + ModuleSnapshot>(model: &M, path: &Path) -> Result<(), TrainError> {
     let bytes = weights_bytes(model)?;
     write_file(path, &bytes)
 }
@@ -109,9 +110,9 @@ pub fn load_run(root: &Path) -> Result<(RunConfig, ArAe, PathBuf), TrainError> {
     Ok((run, model, weights))
 }
 
-pub(crate) fn save_checkpoint(
+pub(crate) fn save_checkpoint<M: Module + ModuleSnapshot>(
     dir: &RunDir,
-    model: &ArAe,
+    model: &M,
     optimizer: &AdamW,
     state: &TrainState,
 ) -> Result<(), TrainError> {
@@ -164,27 +165,28 @@ pub(crate) fn recover_checkpoint(dir: &RunDir, progress: &dyn Progress) -> Resul
     Ok(true)
 }
 
+/// The state and optimizer moments of the checkpoint in `dir` (its weights are the task's to
+/// load).
 pub(crate) fn load_checkpoint(
     dir: &RunDir,
-    run: &RunConfig,
+    train: &TrainConfig,
     settings: AdamWSettings,
     device: &Device,
-) -> Result<(ArAe, AdamW, TrainState), TrainError> {
+) -> Result<(TrainState, AdamW), TrainError> {
     let ckpt = dir.checkpoint();
     let state_path = ckpt.join(STATE);
     let text = std::fs::read_to_string(&state_path).map_err(|e| TrainError::io(&state_path, e))?;
     let state: TrainState = serde_json::from_str(&text)
         .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", state_path.display())))?;
-    let model = load_weights(&run.model, &ckpt.join(WEIGHTS), device)?;
     let opt_path = ckpt.join(OPTIMIZER);
     // A finished run needs no optimizer moments (nothing is left to train; fine-tuning starts a
     // fresh optimizer), so a published run may leave them out.
-    if state.step >= run.train.steps && !opt_path.exists() {
-        return Ok((model, AdamW::new(settings), state));
+    if state.step >= train.steps && !opt_path.exists() {
+        return Ok((state, AdamW::new(settings)));
     }
     let bytes = std::fs::read(&opt_path).map_err(|e| TrainError::io(&opt_path, e))?;
     let optimizer = AdamW::from_safetensors(settings, &bytes, device)?;
-    Ok((model, optimizer, state))
+    Ok((state, optimizer))
 }
 
 /// Drops log rows after `step` (written after the last checkpoint of an interrupted run).

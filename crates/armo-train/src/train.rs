@@ -8,15 +8,17 @@ use std::time::Instant;
 use armo_nn::{AdamW, AdamWSettings, ArAe, Batch, DecodeOptions, load_weights};
 use burn::module::{Module, ModuleMapper, Param};
 use burn::optim::{GradientsAccumulator, GradientsParams};
+use burn::store::ModuleSnapshot;
 use burn::tensor::{Device, Tensor};
 use rayon::prelude::*;
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 
 use crate::TrainError;
 use crate::config::{RunConfig, TrainConfig};
 use crate::run_dir::{
-    RunDir, TrainState, append, load_checkpoint, record_validation, recover_checkpoint, save_checkpoint,
-    save_weights, truncate_logs, write_file, write_plot,
+    RunDir, TrainState, WEIGHTS, append, load_checkpoint, record_validation, recover_checkpoint,
+    save_checkpoint, save_weights, truncate_logs, write_file, write_plot,
 };
 use crate::training_set::TrainingSet;
 use crate::validation::{ValidationScore, ValidationSet, validate};
@@ -53,9 +55,42 @@ impl Progress for Quiet {
 pub struct TrainSummary {
     pub step: u64,
     pub seconds: f64,
+    /// Units trained on (tokens for the ArAE, examples for the denoiser), summed over sessions.
     pub tokens: u64,
     pub last_loss: f64,
     pub validation: Vec<ValidationScore>,
+}
+
+/// One kind of network as the loop sees it: its config, how a model is made and loaded, its
+/// batches, its loss and its validation. [`train_task`] does the rest (schedule, sharded step,
+/// logs, checkpoints, resume) the same way for every kind.
+pub trait Task: Sync {
+    /// The network, on the autodiff device while training.
+    type Model: Module + ModuleSnapshot + Clone + Send + Sync;
+    /// The tensors of one part of a step's batch.
+    type Shard: Send + Sync;
+    /// The whole run config, written to `config.json`; a resume must pass the same one.
+    type Config: Serialize + DeserializeOwned + PartialEq;
+
+    fn config(&self) -> &Self::Config;
+    fn train_config(&self) -> &TrainConfig;
+    /// What a unit of [`Task::units`] is, for the log's throughput column.
+    fn unit(&self) -> &'static str;
+    /// The model a new run starts from (drawn from the device's seed, or `init_from`).
+    fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<Self::Model, TrainError>;
+    fn load_model(&self, weights: &Path, device: &Device) -> Result<Self::Model, TrainError>;
+    /// Writes what a new run folder needs besides the config (e.g. the frozen networks it uses).
+    fn prepare(&self, _dir: &RunDir) -> Result<(), TrainError> {
+        Ok(())
+    }
+    /// The batch of `step`, split into `train.parallel_shards` shards.
+    fn shards(&self, step: u64, device: &Device) -> Vec<Self::Shard>;
+    /// Units of a shard: the loss is averaged over them.
+    fn units(&self, shard: &Self::Shard) -> usize;
+    /// The loss summed over the shard's units.
+    fn loss_sum(&self, model: &Self::Model, shard: &Self::Shard) -> Tensor<1>;
+    /// Held-out scores of `model` (on the inference device).
+    fn validate(&self, model: &Self::Model) -> Vec<ValidationScore>;
 }
 
 /// One call of [`train`]: what to train, on what, where, and how far.
@@ -73,14 +108,90 @@ pub struct TrainJob<'a> {
     pub stop_after: Option<u64>,
 }
 
+/// Where and how far a call of [`train_task`] trains.
+#[derive(Clone, Copy)]
+pub struct RunPlan<'a> {
+    pub out: &'a Path,
+    pub resume: bool,
+    pub stop_after: Option<u64>,
+}
+
+/// The ArAE as a [`Task`].
+struct ArAeTask<'a> {
+    run: &'a RunConfig,
+    data: &'a TrainingSet,
+    validation: &'a [ValidationSet],
+}
+
+impl Task for ArAeTask<'_> {
+    type Model = ArAe;
+    type Shard = Batch;
+    type Config = RunConfig;
+
+    fn config(&self) -> &RunConfig {
+        self.run
+    }
+    fn train_config(&self) -> &TrainConfig {
+        &self.run.train
+    }
+    fn unit(&self) -> &'static str {
+        "tokens"
+    }
+    fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<ArAe, TrainError> {
+        let Some(from) = &self.run.train.init_from else { return Ok(ArAe::new(&self.run.model, device)) };
+        let from = RunDir::new(Path::new(from));
+        if RunConfig::load(&from.config())?.model != self.run.model {
+            return Err(TrainError::Config(format!(
+                "train.init_from {}: that run's model config differs from this one's",
+                from.root.display()
+            )));
+        }
+        let weights = from.latest_weights()?;
+        progress.message(&format!("starting from the weights of {}", weights.display()));
+        Ok(load_weights(&self.run.model, &weights, device)?)
+    }
+    fn load_model(&self, weights: &Path, device: &Device) -> Result<ArAe, TrainError> {
+        Ok(load_weights(&self.run.model, weights, device)?)
+    }
+    fn shards(&self, step: u64, device: &Device) -> Vec<Batch> {
+        let tc = &self.run.train;
+        let examples = self.data.batch(tc.seed, step, tc.batch_size);
+        Batch::shards(
+            &examples,
+            tc.parallel_shards,
+            self.run.model.vocab(),
+            self.run.model.frequency_bands,
+            device,
+        )
+    }
+    fn units(&self, shard: &Batch) -> usize {
+        shard.target_count
+    }
+    fn loss_sum(&self, model: &ArAe, shard: &Batch) -> Tensor<1> {
+        model.loss_sum(shard)
+    }
+    fn validate(&self, model: &ArAe) -> Vec<ValidationScore> {
+        validate(model, &self.run.model, self.validation, &DecodeOptions::greedy(self.run.model.max_joints))
+    }
+}
+
 /// Trains (or resumes) the ArAE of `job.run` in `job.out`.
 pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, TrainError> {
-    let TrainJob { run, data, validation, out, resume, stop_after } = *job;
-    let dir = RunDir::new(out);
+    let task = ArAeTask { run: job.run, data: job.data, validation: job.validation };
+    train_task(&task, RunPlan { out: job.out, resume: job.resume, stop_after: job.stop_after }, progress)
+}
+
+/// Trains (or resumes) `task` in the run folder of `plan`.
+pub fn train_task<T: Task>(
+    task: &T,
+    plan: RunPlan,
+    progress: &dyn Progress,
+) -> Result<TrainSummary, TrainError> {
+    let dir = RunDir::new(plan.out);
     let device = Device::flex().autodiff();
-    let tc = &run.train;
-    let (mut model, mut optimizer, mut state) = open_run(&dir, run, resume, &device, progress)?;
-    let last = stop_after.unwrap_or(tc.steps).min(tc.steps);
+    let tc = task.train_config();
+    let (mut model, mut optimizer, mut state) = open_run(task, &dir, plan.resume, &device, progress)?;
+    let last = plan.stop_after.unwrap_or(tc.steps).min(tc.steps);
     progress.start(state.step, last);
     let first_step = state.step;
     let mut last_loss = f64::NAN;
@@ -90,24 +201,25 @@ pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, Tr
     let seconds_before = state.seconds;
     while state.step < last {
         let step = state.step + 1;
-        let examples = data.batch(tc.seed, step, tc.batch_size);
-        let shards = Batch::shards(
-            &examples,
-            tc.parallel_shards,
-            run.model.vocab(),
-            run.model.frequency_bands,
-            &device,
-        );
-        let targets: usize = shards.iter().map(|s| s.target_count).sum();
+        let shards = task.shards(step, &device);
+        let units: usize = shards.iter().map(|s| task.units(s)).sum();
         let lr = learning_rate(tc, step);
-        let (updated, loss_value, grad_norm) = train_step(model, &mut optimizer, &shards, lr, tc.clip_norm);
+        let (updated, loss_value, grad_norm) = optimization_step(
+            model,
+            &mut optimizer,
+            &shards,
+            units,
+            |m, s| task.loss_sum(m, s),
+            lr,
+            tc.clip_norm,
+        );
         model = updated;
         if !loss_value.is_finite() {
             return Err(TrainError::Diverged { step, loss: loss_value });
         }
         state.step = step;
-        state.tokens += targets as u64;
-        window.1 += targets as u64;
+        state.tokens += units as u64;
+        window.1 += units as u64;
         last_loss = loss_value;
         progress.step(step, loss_value);
         if step.is_multiple_of(tc.log_every) || step == last {
@@ -120,12 +232,7 @@ pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, Tr
             window = (Instant::now(), 0);
         }
         if step.is_multiple_of(tc.validate_every) || step == tc.steps {
-            validation_scores = validate(
-                &model.valid(),
-                &run.model,
-                validation,
-                &DecodeOptions::greedy(run.model.max_joints),
-            );
+            validation_scores = task.validate(&model.valid());
             record_validation(&dir, step, &validation_scores, progress)?;
         }
         if step.is_multiple_of(tc.checkpoint_every) || step == last {
@@ -148,26 +255,28 @@ pub fn train(job: &TrainJob, progress: &dyn Progress) -> Result<TrainSummary, Tr
     })
 }
 
-/// The model, optimizer and step a call of [`train`] starts from: the checkpoint in `dir` (whose
-/// config must be `run`) with `resume`, else a fresh model in a new run folder.
-fn open_run(
+/// The model, optimizer and step a call of [`train_task`] starts from: the checkpoint in `dir`
+/// (whose config must be the task's) with `resume`, else a fresh model in a new run folder.
+fn open_run<T: Task>(
+    task: &T,
     dir: &RunDir,
-    run: &RunConfig,
     resume: bool,
     device: &Device,
     progress: &dyn Progress,
-) -> Result<(ArAe, AdamW, TrainState), TrainError> {
-    let tc = &run.train;
+) -> Result<(T::Model, AdamW, TrainState), TrainError> {
+    let tc = task.train_config();
     let settings =
         AdamWSettings { beta1: tc.beta1, beta2: tc.beta2, epsilon: 1e-8, weight_decay: tc.weight_decay };
     let out = &dir.root;
     let started = dir.config().exists();
     if started && resume {
-        let saved = RunConfig::load(&dir.config())?;
-        if saved.model != run.model || saved.train != run.train || saved.data != run.data {
+        let path = dir.config();
+        let text = std::fs::read_to_string(&path).map_err(|e| TrainError::io(&path, e))?;
+        let saved: Option<T::Config> = serde_json::from_str(&text).ok();
+        if saved.as_ref() != Some(task.config()) {
             return Err(TrainError::Config(format!(
                 "{}: the run was started with another config; resume with the same one",
-                dir.config().display()
+                path.display()
             )));
         }
     }
@@ -188,7 +297,8 @@ fn open_run(
         )));
     }
     if has_checkpoint {
-        let (model, optimizer, state) = load_checkpoint(dir, run, settings, device)?;
+        let (state, optimizer) = load_checkpoint(dir, tc, settings, device)?;
+        let model = task.load_model(&dir.checkpoint().join(WEIGHTS), device)?;
         truncate_logs(dir, state.step)?;
         progress.message(&format!("resuming {} at step {}", out.display(), state.step));
         return Ok((model, optimizer, state));
@@ -201,34 +311,21 @@ fn open_run(
         ));
     }
     std::fs::create_dir_all(out).map_err(|e| TrainError::io(out, e))?;
-    write_file(&dir.config(), serde_json::to_string_pretty(run).expect("config serialises").as_bytes())?;
-    write_file(&dir.log(), b"step,learning_rate,loss,grad_norm,tokens_per_second,seconds\n")?;
+    task.prepare(dir)?;
+    let config = serde_json::to_string_pretty(task.config()).expect("config serialises");
+    write_file(&dir.config(), config.as_bytes())?;
+    let unit = task.unit();
+    write_file(
+        &dir.log(),
+        format!("step,learning_rate,loss,grad_norm,{unit}_per_second,seconds\n").as_bytes(),
+    )?;
     write_file(&dir.validation_log(), b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n")?;
     device.seed(tc.seed);
-    let model = match &tc.init_from {
-        Some(from) => {
-            let from = RunDir::new(Path::new(from));
-            if RunConfig::load(&from.config())?.model != run.model {
-                return Err(TrainError::Config(format!(
-                    "train.init_from {}: that run's model config differs from this one's",
-                    from.root.display()
-                )));
-            }
-            let weights = from.latest_weights()?;
-            progress.message(&format!("starting from the weights of {}", weights.display()));
-            load_weights(&run.model, &weights, device)?
-        }
-        None => ArAe::new(&run.model, device),
-    };
+    let model = task.new_model(device, progress)?;
     Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
 }
 
-/// One optimisation step on a batch split into `shards`: returns the updated model, the mean
-/// loss over all their targets before the update, and the gradient norm before clipping.
-///
-/// With several shards each runs its forward and backward pass on its own thread, through its
-/// own copy of the parameters: burn's autodiff keeps graphs that share a tensor under one lock,
-/// so shards using the same parameters would run their backward passes one after another.
+/// One optimisation step of the ArAE on a batch split into `shards` (see [`optimization_step`]).
 pub fn train_step(
     model: ArAe,
     optimizer: &mut AdamW,
@@ -236,15 +333,38 @@ pub fn train_step(
     lr: f64,
     clip_norm: f64,
 ) -> (ArAe, f64, f64) {
-    let targets: usize = shards.iter().map(|s| s.target_count).sum();
-    let shard_step = |shard: &Batch| {
+    let units: usize = shards.iter().map(|s| s.target_count).sum();
+    optimization_step(model, optimizer, shards, units, |m, s| m.loss_sum(s), lr, clip_norm)
+}
+
+/// One optimisation step on a batch split into `shards`, `loss_sum` summing a shard's loss over
+/// its units (`units` in all): returns the updated model, the mean loss over all units before the
+/// update, and the gradient norm before clipping.
+///
+/// With several shards each runs its forward and backward pass on its own thread, through its
+/// own copy of the parameters: burn's autodiff keeps graphs that share a tensor under one lock,
+/// so shards using the same parameters would run their backward passes one after another.
+pub fn optimization_step<M, S>(
+    model: M,
+    optimizer: &mut AdamW,
+    shards: &[S],
+    units: usize,
+    loss_sum: impl Fn(&M, &S) -> Tensor<1> + Sync,
+    lr: f64,
+    clip_norm: f64,
+) -> (M, f64, f64)
+where
+    M: Module + Clone + Send + Sync,
+    S: Sync,
+{
+    let shard_step = |shard: &S| {
         let replica = if shards.len() == 1 { model.clone() } else { own_leaves(model.clone()) };
-        let loss = replica.loss_sum(shard) / targets as f64;
+        let loss = loss_sum(&replica, shard) / units as f64;
         let value = loss.clone().into_scalar::<f32>() as f64;
         (value, GradientsParams::from_grads(loss.backward(), &replica))
     };
     let results: Vec<(f64, GradientsParams)> = shards.par_iter().map(shard_step).collect();
-    let mut accumulator = GradientsAccumulator::<ArAe>::new();
+    let mut accumulator = GradientsAccumulator::<M>::new();
     let mut loss_value = 0.0;
     for (value, grads) in results {
         loss_value += value;
@@ -256,7 +376,7 @@ pub fn train_step(
 
 /// `model` with each parameter a fresh autodiff leaf (same `ParamId`, same values), so its
 /// graph shares no node with another copy's.
-fn own_leaves(model: ArAe) -> ArAe {
+fn own_leaves<M: Module>(model: M) -> M {
     struct Detach;
     impl ModuleMapper for Detach {
         fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {

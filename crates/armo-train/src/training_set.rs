@@ -3,7 +3,7 @@
 //! (seed, step), so a resumed run sees exactly the batches it would have seen.
 
 use armo_core::lbs::{deform, pose_transforms, posed_skeleton, random_rotations};
-use armo_core::{LabelledModel, Model, Normalization, Skeleton, bounds_of};
+use armo_core::{LabelledModel, Mesh, Model, Normalization, Skeleton, bounds_of};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Ordering, Quantizer};
 use rand::rngs::StdRng;
@@ -169,6 +169,11 @@ pub fn held_out_real(
 /// component uniform in ±limit, radians) when `pose` is given; the mesh is deformed by its own weights
 /// and model space is fitted to the posed mesh.
 pub fn real_skeleton(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Option<Skeleton> {
+    posed_in_model_space(model, pose, rng).map(|(_, skeleton)| skeleton)
+}
+
+/// A rigged model's mesh and skeleton in model space, posed as [`real_skeleton`] describes.
+pub fn posed_in_model_space(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Option<(Mesh, Skeleton)> {
     let rig = model.rig.as_ref()?;
     let (skeleton, positions) = match pose {
         Some(limit) => {
@@ -182,7 +187,13 @@ pub fn real_skeleton(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Opti
         None => (rig.skeleton.clone(), model.mesh.positions.clone()),
     };
     let (lo, hi) = bounds_of(&positions)?;
-    Some(in_space(&skeleton, Normalization::fit_bounds(lo, hi, 2.0)))
+    let space = Normalization::fit_bounds(lo, hi, 2.0);
+    let mesh = Mesh {
+        positions: space.apply_all(&positions),
+        triangles: model.mesh.triangles.clone(),
+        normals: None,
+    };
+    Some((mesh, in_space(&skeleton, space)))
 }
 
 /// A generated skeleton in model space (fitted to its shape's bounds), posed as

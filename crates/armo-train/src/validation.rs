@@ -52,7 +52,6 @@ pub fn validate(
     options: &DecodeOptions,
 ) -> Vec<ValidationScore> {
     let device = Device::flex();
-    let eval_space = Normalization { center: armo_core::Vec3::ZERO, scale: 0.5 };
     sets.iter()
         .filter(|s| !s.skeletons.is_empty())
         .map(|set| {
@@ -68,45 +67,52 @@ pub fn validate(
                     let tokens = reconstruct(model, config, &examples, options, &device);
                     chunk
                         .iter()
-                        .zip(examples)
                         .zip(tokens)
-                        .map(|((held_out, example), tokens)| {
-                            let skeleton = &held_out.skeleton;
-                            // Nothing decoded: score it as the root alone would.
-                            let decoded =
-                                detokenize(&tokens, config.vocab(), config.quantizer(), Strictness::Repair)
-                                    .map(|d| d.skeleton)
-                                    .unwrap_or_else(|_| Skeleton {
-                                        names: vec!["root".into()],
-                                        positions: vec![armo_core::Vec3::ZERO],
-                                        parents: vec![None],
-                                    });
-                            Reconstruction {
-                                label: held_out.label.clone(),
-                                joints: example.joints(),
-                                decoded_joints: decoded.len(),
-                                cd_j2j: 100.0 * armo_eval::joint_chamfer(&decoded, skeleton, &eval_space),
-                                exact: tokens == example.tokens,
-                            }
-                        })
+                        .map(|(held_out, tokens)| score(held_out, &tokens, config))
                         .collect::<Vec<_>>()
                 })
                 .collect();
-            let cds: Vec<f64> = scored.iter().map(|s| s.cd_j2j).collect();
-            let exact = scored.iter().filter(|s| s.exact).count();
-            let count_error: usize = scored.iter().map(|s| s.joints.abs_diff(s.decoded_joints)).sum();
-            let n = set.skeletons.len();
-            let mut sorted = cds.clone();
-            sorted.sort_by(f64::total_cmp);
-            ValidationScore {
-                set: set.name.clone(),
-                skeletons: n,
-                cd_j2j: cds.iter().sum::<f64>() / n as f64,
-                cd_j2j_median: sorted[n / 2],
-                exact: exact as f64 / n as f64,
-                joint_count_error: count_error as f64 / n as f64,
-                per_skeleton: scored,
-            }
+            summarize(&set.name, scored)
         })
         .collect()
+}
+
+/// How decoded `tokens` compare with the held-out skeleton they should give back.
+pub fn score(held_out: &HeldOut, tokens: &[u32], config: &ArAeConfig) -> Reconstruction {
+    let eval_space = Normalization { center: armo_core::Vec3::ZERO, scale: 0.5 };
+    let example = Example::new(&held_out.skeleton, ORDERING, config.quantizer());
+    // Nothing decoded: score it as the root alone would.
+    let decoded = detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair)
+        .map(|d| d.skeleton)
+        .unwrap_or_else(|_| Skeleton {
+            names: vec!["root".into()],
+            positions: vec![armo_core::Vec3::ZERO],
+            parents: vec![None],
+        });
+    Reconstruction {
+        label: held_out.label.clone(),
+        joints: example.joints(),
+        decoded_joints: decoded.len(),
+        cd_j2j: 100.0 * armo_eval::joint_chamfer(&decoded, &held_out.skeleton, &eval_space),
+        exact: tokens == example.tokens,
+    }
+}
+
+/// The scores of one set from its skeletons' reconstructions.
+pub fn summarize(name: &str, scored: Vec<Reconstruction>) -> ValidationScore {
+    let n = scored.len().max(1);
+    let cds: Vec<f64> = scored.iter().map(|s| s.cd_j2j).collect();
+    let exact = scored.iter().filter(|s| s.exact).count();
+    let count_error: usize = scored.iter().map(|s| s.joints.abs_diff(s.decoded_joints)).sum();
+    let mut sorted = cds.clone();
+    sorted.sort_by(f64::total_cmp);
+    ValidationScore {
+        set: name.to_string(),
+        skeletons: scored.len(),
+        cd_j2j: cds.iter().sum::<f64>() / n as f64,
+        cd_j2j_median: sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN),
+        exact: exact as f64 / n as f64,
+        joint_count_error: count_error as f64 / n as f64,
+        per_skeleton: scored,
+    }
 }

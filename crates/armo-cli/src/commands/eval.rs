@@ -3,7 +3,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use armo_nn::{DecodeOptions, ORDERING, Pick, Search};
-use armo_pipeline::{EvalSource, GroundTruth, evaluate, skeleton_method, skinning_method};
+use armo_pipeline::{EvalSource, GroundTruth, Poses, evaluate, skeleton_method, skinning_method};
 use armo_train::dataset::load_real;
 use armo_train::{TrainingSet, ValidationSet, held_out_real, load_run, validate};
 
@@ -19,6 +19,7 @@ use armo_train::{TrainingSet, ValidationSet, held_out_real, load_run, validate};
 /// with --beam), and scored by CD-J2J against the input.
 ///
 /// Examples:
+///   armo eval --gt ../shared/data/rigged --split test --method learned --poses 4
 ///   armo eval --gt ../shared/data/rigged --method geometric
 ///   armo eval --gt ../shared/data/rigged --arae checkpoints/arae-long --generated 512 --poses 4
 ///   armo eval --gt ../shared/data/rigged --arae checkpoints/arae-long --beam 8 --pick reencoding
@@ -42,11 +43,14 @@ pub struct Args {
     skin_method: Option<String>,
     #[command(flatten)]
     gvb: super::GvbArgs,
+    #[command(flatten)]
+    learned: super::LearnedArgs,
     /// With --pred: also compare the predicted weights (the predictions must keep the GT mesh
     /// and skeleton).
     #[arg(long)]
     skin: bool,
-    /// Only models of this split (datasets built by armo have train/test).
+    /// Only models of this split: train or test (a manifest without a split column gets the
+    /// 20:1 split per category that training uses).
     #[arg(long)]
     split: Option<String>,
     /// Also write every model's metrics and the summaries as JSON.
@@ -59,10 +63,15 @@ pub struct Args {
     /// With --arae: generated held-out skeletons (seeds no training run draws).
     #[arg(long, default_value_t = 256, requires = "arae")]
     generated: usize,
-    /// With --arae: random poses of each held-out real skeleton, besides its rest pose (joint
-    /// rotations up to the run's data.pose_max_degrees, as in training).
-    #[arg(long, default_value_t = 0, requires = "arae")]
+    /// Random poses of each GT model, besides its rest pose: with --method, the GT mesh is
+    /// deformed by its own weights and the method runs on the posed mesh; with --arae, held-out
+    /// real skeletons are posed. Joint rotations up to --pose-degrees (--arae: the run's
+    /// data.pose_max_degrees), as in training.
+    #[arg(long, default_value_t = 0)]
     poses: usize,
+    /// With --poses and --method: the largest rotation per joint, degrees.
+    #[arg(long, default_value_t = 25.0)]
+    pose_degrees: f32,
     /// With --arae: beam search keeping this many sequences (1 = greedy).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64), requires = "arae")]
     beam: u16,
@@ -84,7 +93,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let Some(gt) = &args.gt else { bail!("--gt is required") };
     let gt = GroundTruth::open(gt, args.split.as_deref())?;
-    let skeleton = args.method.as_deref().map(skeleton_method).transpose()?;
+    let skeleton = args.method.as_deref().map(|m| skeleton_method(m, &args.learned.options())).transpose()?;
     let skinning =
         args.skin_method.as_deref().map(|m| skinning_method(m, &args.gvb.options())).transpose()?;
     let source = match (&args.pred, &skeleton, &skinning) {
@@ -93,9 +102,13 @@ pub fn run(args: Args) -> Result<()> {
         (Some(_), _, _) => bail!("--pred cannot be combined with --method or --skin-method"),
         (None, s, k) => EvalSource::Methods { skeleton: s.as_deref(), skinning: k.as_deref() },
     };
-    let bar = super::progress(gt.manifest.entries.len(), "evaluating");
+    let bar = super::progress(gt.manifest.entries.len() * (args.poses + 1), "evaluating");
     let start = Instant::now();
-    let table = evaluate(&gt, &source, args.skin, &|| bar.inc(1));
+    if args.poses > 0 && matches!(source, EvalSource::Predictions(_)) {
+        bail!("--poses needs --method or --skin-method (predictions are of the rest pose)");
+    }
+    let poses = Poses { count: args.poses, degrees: args.pose_degrees };
+    let table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1));
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
     if table.rows.iter().any(|r| r.skeleton.is_some()) {

@@ -74,6 +74,49 @@ pub struct GvbArgs {
     max_influences: Option<usize>,
 }
 
+/// Options of the learned rigger (`--method learned`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct LearnedArgs {
+    /// Model folder of the learned rigger (an `armo train rig` run). Default: the model shipped
+    /// inside armo.
+    #[arg(long)]
+    model: Option<std::path::PathBuf>,
+    /// Seed of the surface points and the diffusion noise: the same seed gives the same rig.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Skeletons sampled per mesh; the one that fits the mesh best (surface covered by bones,
+    /// no joint outside) is kept.
+    #[arg(long, default_value_t = 1)]
+    candidates: usize,
+    /// DDIM denoising steps (more: slower, sometimes finer).
+    #[arg(long, default_value_t = armo_nn::SamplerOptions::default().steps)]
+    steps: usize,
+    /// Classifier-free guidance scale (1 = none; above 1 follows the mesh more strongly).
+    #[arg(long, default_value_t = armo_nn::SamplerOptions::default().guidance)]
+    guidance: f32,
+    /// Fewest joints the skeleton may have.
+    #[arg(long, default_value_t = 1)]
+    min_joints: usize,
+    /// Most joints the skeleton may have (default and limit: the model's cap, 64 for the
+    /// shipped one).
+    #[arg(long)]
+    max_joints: Option<usize>,
+}
+
+impl LearnedArgs {
+    pub fn options(&self) -> armo_pipeline::SkeletonOptions {
+        armo_pipeline::SkeletonOptions {
+            model: self.model.clone(),
+            seed: self.seed,
+            candidates: self.candidates,
+            steps: self.steps,
+            guidance: self.guidance,
+            min_joints: self.min_joints,
+            max_joints: self.max_joints,
+        }
+    }
+}
+
 impl GvbArgs {
     pub fn options(&self) -> armo_pipeline::SkinningOptions {
         armo_pipeline::SkinningOptions {

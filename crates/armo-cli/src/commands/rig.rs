@@ -9,10 +9,16 @@ use rayon::prelude::*;
 /// INPUT is a mesh file (.obj .glb .gltf .fbx .ply .stl; an existing rig in it is ignored) or a
 /// folder of them. The result opens in Blender, Godot, Unity and three.js.
 ///
+/// The skeleton comes from the learned rigger and the model shipped inside armo (1,024 surface
+/// points → latent diffusion → autoregressive decoding; paper §4.2), or from the geometric
+/// baseline with --method geometric. The same input and --seed always give the same rig.
+///
 /// Examples:
 ///   armo rig dino.obj -o dino_rigged.glb
 ///   armo rig meshes/ -o rigged/            (every mesh in the folder)
-///   armo rig dino.obj --skinning nearest-bone -o dino_rigid.glb
+///   armo rig dino.obj --candidates 4 -o dino_rigged.glb   (best of 4 sampled skeletons)
+///   armo rig dino.obj --max-joints 12 -o dino_simple.glb
+///   armo rig dino.obj --method geometric --skinning nearest-bone -o dino_rigid.glb
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -22,8 +28,8 @@ pub struct Args {
     /// with `_rigged.glb`, beside it.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// How the skeleton is found. geometric: voxels and a geodesic level-set graph (no
-    /// learning, any shape).
+    /// How the skeleton is found. learned: the trained rigger; geometric: voxels and a geodesic
+    /// level-set graph (no learning).
     #[arg(long, default_value = armo_pipeline::skeleton_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skeleton_methods()))]
     method: String,
     /// How skin weights are computed. gvb: Geodesic Voxel Binding (what Maya does);
@@ -31,18 +37,31 @@ pub struct Args {
     #[arg(long, default_value = armo_pipeline::skinning_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     skinning: String,
     #[command(flatten)]
+    learned: super::LearnedArgs,
+    #[command(flatten)]
     gvb: super::GvbArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let skeleton = skeleton_method(&args.method)?;
+    let skeleton = skeleton_method(&args.method, &args.learned.options())?;
     let skinning = skinning_method(&args.skinning, &args.gvb.options())?;
     // Rigs `input` into `output` (already checked not to replace an input); returns the joints.
     let rig_file = |input: &Path, output: &Path| -> Result<usize> {
+        let start = std::time::Instant::now();
         let mesh = armo_io::read_model(input)?.mesh;
-        let model = rig(&mesh, skeleton.as_ref(), skinning.as_ref())
+        let read = start.elapsed();
+        let (model, timing) = rig(&mesh, skeleton.as_ref(), skinning.as_ref())
             .with_context(|| format!("{}: rigging failed", input.display()))?;
+        let before_write = std::time::Instant::now();
         armo_io::write_model(&model, output)?;
+        tracing::info!(
+            "{}: read {:.0} ms, skeleton {:.0} ms, skinning {:.0} ms, write {:.0} ms",
+            input.display(),
+            read.as_secs_f64() * 1e3,
+            timing.skeleton.as_secs_f64() * 1e3,
+            timing.skinning.as_secs_f64() * 1e3,
+            before_write.elapsed().as_secs_f64() * 1e3
+        );
         Ok(model.skeleton().map_or(0, |s| s.len()))
     };
     if !args.input.is_dir() {

@@ -1,9 +1,14 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use armo_core::LabelledModel;
 use armo_nn::ORDERING;
 use armo_train::dataset::{RealSplit, load_real};
-use armo_train::{Progress, RunConfig, TrainJob, TrainingSet, ValidationSet, held_out_real};
+use armo_train::rig::HeldOutShape;
+use armo_train::{
+    Progress, RigRunConfig, RigTask, RigTrainingSet, RunConfig, RunPlan, ShapeSet, TrainJob, TrainSummary,
+    TrainingSet, ValidationSet, held_out_real,
+};
 use indicatif::ProgressBar;
 
 /// Train armo's networks.
@@ -16,6 +21,7 @@ pub struct Args {
 #[derive(clap::Subcommand)]
 enum Model {
     Arae(ArAeArgs),
+    Rig(RigArgs),
 }
 
 /// Train the skeleton auto-encoder (ArAE, paper §4.2) on generated skeletons and real rigs.
@@ -59,19 +65,13 @@ struct ArAeArgs {
 pub fn run(args: Args) -> Result<()> {
     match args.model {
         Model::Arae(a) => train_arae(a),
+        Model::Rig(a) => train_rig(a),
     }
 }
 
 fn train_arae(args: ArAeArgs) -> Result<()> {
     let run = RunConfig::load(&args.config)?;
-    let RealSplit { train, test, skipped } = match &args.data {
-        Some(dir) => load_real(dir)?,
-        None => RealSplit::default(),
-    };
-    for s in &skipped {
-        eprintln!("skipped {s}");
-    }
-    eprintln!("real models: {} train, {} held out", train.len(), test.len());
+    let (train, test) = real_models(args.data.as_deref())?;
     let real_validation = held_out_real(&test, 0, run.data.pose_max_degrees, run.model.max_joints);
     let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, train);
     let validation = vec![
@@ -95,15 +95,96 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
     };
     let summary = armo_train::train(&job, &progress)?;
     progress.0.finish_and_clear();
+    report(&args.out, &summary, run.train.steps, "tokens");
+    Ok(())
+}
+
+/// Train the learned rigger (paper §4.2, Fig. 3b): a point encoder and a latent denoiser that
+/// predict, from 1,024 surface points of a mesh, the latent a frozen ArAE decodes into its skeleton.
+///
+/// Each example is a mesh and its skeleton — generated (all 8 categories, the config's mix of
+/// smooth and low-poly styles) or real (categories in equal shares) — posed at random with the
+/// mesh deformed by its own weights, mirrored at random, in model space. The ArAE (config "arae",
+/// a run folder) stays frozen; it and the latent statistics are copied into the run folder, which
+/// is then a model folder for `armo rig --model`. Every --validate-every steps (config) held-out
+/// meshes — generated ones and the real models' 20:1 test split, at rest — are rigged (DDIM, greedy
+/// decoding) and their skeletons scored by CD-J2J.
+///
+/// Stop any time: --resume continues bit-identically from the checkpoint.
+///
+/// Examples:
+///   armo train rig --config configs/rig-small.json --data ../shared/data/rigged --out runs/rig
+///   armo train rig --config configs/rig-small.json --data ../shared/data/rigged --out runs/rig --resume
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+struct RigArgs {
+    /// Run config (JSON: model, arae, data and train sections; see configs/rig-*.json).
+    #[arg(long)]
+    config: PathBuf,
+    /// Real rigged models, as for `armo train arae`. Without it, generated shapes only.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Run folder (created; must not hold a run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in --out from its checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Stop (with a checkpoint) after this step, to split a long run across sessions.
+    #[arg(long)]
+    stop_after: Option<u64>,
+}
+
+fn train_rig(args: RigArgs) -> Result<()> {
+    let run = RigRunConfig::load(&args.config)?;
+    let (train, test) = real_models(args.data.as_deref())?;
+    let arae = RunConfig::load(&armo_train::RunDir::new(std::path::Path::new(&run.arae)).config())?;
+    let data = RigTrainingSet::new(run.data.clone(), run.model.points, arae.model.quantizer(), train);
+    let count = run.train.validation_skeletons;
+    let real: Vec<HeldOutShape> = test
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| {
+            HeldOutShape::new(format!("{} rest", m.id), &m.model, run.model.points, i as u64)
+        })
+        .filter(|s| s.skeleton.skeleton.len() <= run.data.max_joints)
+        .take(count)
+        .collect();
+    let validation = vec![
+        ShapeSet { name: "generated".into(), shapes: data.generated_validation(count) },
+        ShapeSet { name: "real".into(), shapes: real },
+    ];
+    let task = RigTask::new(&run, &data, &validation)?;
+    let progress = Bar(ProgressBar::new(0));
+    let plan = RunPlan { out: &args.out, resume: args.resume, stop_after: args.stop_after };
+    let summary = armo_train::train_task(&task, plan, &progress)?;
+    progress.0.finish_and_clear();
+    report(&args.out, &summary, run.train.steps, "examples");
+    Ok(())
+}
+
+/// The real models of `--data` as (train, held out), reporting what was skipped.
+fn real_models(data: Option<&std::path::Path>) -> Result<(Vec<LabelledModel>, Vec<LabelledModel>)> {
+    let RealSplit { train, test, skipped } = match data {
+        Some(dir) => load_real(dir)?,
+        None => RealSplit::default(),
+    };
+    for s in &skipped {
+        eprintln!("skipped {s}");
+    }
+    eprintln!("real models: {} train, {} held out", train.len(), test.len());
+    Ok((train, test))
+}
+
+fn report(out: &std::path::Path, summary: &TrainSummary, steps: u64, unit: &str) {
     if summary.last_loss.is_nan() {
-        eprintln!("{}: the run had already reached step {}; nothing to do", args.out.display(), summary.step);
+        eprintln!("{}: the run had already reached step {}; nothing to do", out.display(), summary.step);
     } else {
         eprintln!(
-            "step {} of {}: loss {:.4}, {:.0} s of training, {} tokens",
-            summary.step, run.train.steps, summary.last_loss, summary.seconds, summary.tokens
+            "step {} of {steps}: loss {:.4}, {:.0} s of training, {} {unit}",
+            summary.step, summary.last_loss, summary.seconds, summary.tokens
         );
     }
-    Ok(())
 }
 
 struct Bar(ProgressBar);

@@ -1,0 +1,124 @@
+//! The shape half of the learned rigger: a mesh's surface as points with normals, their
+//! features, and the perceiver-style point encoder that turns them into shape tokens.
+//!
+//! The paper freezes a pre-trained ShapeLLM/ReCon++ encoder, which armo cannot download; this
+//! one is trained with the denoiser: Fourier-embedded xyz plus the normal, learnable queries
+//! that cross-attend to the points, then self-attention among the queries.
+
+use armo_core::{Mesh, Vec3};
+use burn::module::{Module, Param};
+use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::tensor::{Device, Tensor, TensorData};
+
+use crate::nn::{Block, CrossBlock};
+
+/// Surface points of a mesh in model space, each with its unit normal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointCloud {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+}
+
+impl PointCloud {
+    /// `count` area-weighted points of `mesh` (already in model space) for `seed`; `None` when
+    /// the mesh has no area.
+    pub fn sample(mesh: &Mesh, count: usize, seed: u64) -> Option<Self> {
+        let points = armo_geom::sample_surface(mesh, count, seed)?;
+        Some(Self {
+            positions: points.iter().map(|p| p.position).collect(),
+            normals: points.iter().map(|p| p.normal).collect(),
+        })
+    }
+
+    /// Left–right mirror (x → −x), as the skeleton's mirror augmentation does.
+    pub fn mirrored(mut self) -> Self {
+        for p in self.positions.iter_mut().chain(self.normals.iter_mut()) {
+            p.x = -p.x;
+        }
+        self
+    }
+
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// Appends each point's features: for each coordinate x, x and sin/cos(2^k·π·x); then
+    /// the normal.
+    pub fn features(&self, bands: usize, out: &mut Vec<f32>) {
+        for (p, n) in self.positions.iter().zip(&self.normals) {
+            for x in p.to_array() {
+                out.push(x);
+                for k in 0..bands {
+                    let a = (1u32 << k) as f32 * std::f32::consts::PI * x;
+                    out.push(a.sin());
+                    out.push(a.cos());
+                }
+            }
+            out.extend(n.to_array());
+        }
+    }
+}
+
+pub fn point_feature_width(bands: usize) -> usize {
+    3 * (1 + 2 * bands) + 3
+}
+
+/// Features `[B, N, F]` of equally sized point clouds.
+pub fn point_batch(clouds: &[&PointCloud], bands: usize, device: &Device) -> Tensor<3> {
+    let n = clouds.first().map_or(0, |c| c.len());
+    assert!(clouds.iter().all(|c| c.len() == n), "point clouds of one batch have one size");
+    let width = point_feature_width(bands);
+    let mut data = Vec::with_capacity(clouds.len() * n * width);
+    for cloud in clouds {
+        cloud.features(bands, &mut data);
+    }
+    Tensor::from_data(TensorData::new(data, [clouds.len(), n, width]), device)
+}
+
+/// Learnable queries cross-attending to point features, then self-attending: `[B, N, F]` →
+/// shape tokens `[B, Q, D]`.
+#[derive(Module, Debug)]
+pub struct PointEncoder {
+    embedding: Linear,
+    queries: Param<Tensor<2>>,
+    cross: CrossBlock,
+    blocks: Vec<Block>,
+    norm: LayerNorm,
+}
+
+impl PointEncoder {
+    pub fn new(
+        bands: usize,
+        d: usize,
+        heads: usize,
+        tokens: usize,
+        layers: usize,
+        mlp_ratio: usize,
+        device: &Device,
+    ) -> Self {
+        let small = burn::module::Initializer::Normal { mean: 0.0, std: 0.02 };
+        Self {
+            embedding: LinearConfig::new(point_feature_width(bands), d).init(device),
+            queries: small.init([tokens, d], device),
+            cross: CrossBlock::new(d, heads, mlp_ratio, device),
+            blocks: (0..layers).map(|_| Block::new(d, heads, mlp_ratio, device)).collect(),
+            norm: LayerNormConfig::new(d).init(device),
+        }
+    }
+
+    pub fn forward(&self, features: Tensor<3>) -> Tensor<3> {
+        let [b, _, _] = features.dims();
+        let [q, d] = self.queries.dims();
+        let points = self.embedding.forward(features);
+        let queries = self.queries.val().reshape([1, q, d]).repeat_dim(0, b);
+        let mut h = self.cross.forward(queries, points, None);
+        for block in &self.blocks {
+            h = block.forward(h, false);
+        }
+        self.norm.forward(h)
+    }
+}

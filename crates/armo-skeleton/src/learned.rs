@@ -1,0 +1,128 @@
+//! The learned rigger as a skeleton method (paper §4.2, Fig. 3b): the mesh in model space → 1,024
+//! surface points → shape tokens → DDIM over the ArAE latent → grammar-constrained decoding →
+//! detokenised skeleton, back in the mesh's own space. With several candidates, the skeleton that
+//! fits the mesh best by a score that needs no ground truth is kept ([`fit_score`]).
+
+use armo_core::{Mesh, Normalization, Skeleton, Vec3};
+use armo_geom::segment::segment_distance;
+use armo_nn::{ModelFiles, PointCloud, RigOptions, Rigger};
+use armo_tokens::{Strictness, detokenize};
+
+use crate::{RigError, SkeletonMethod};
+
+/// A loaded rigger and how it samples.
+pub struct Learned {
+    rigger: Rigger,
+    pub options: RigOptions,
+    /// Seed of the surface points (the sampler's seed is in `options`).
+    pub point_seed: u64,
+}
+
+impl Learned {
+    pub fn new(rigger: Rigger) -> Self {
+        let options = RigOptions {
+            sampler: armo_nn::SamplerOptions::default(),
+            candidates: 1,
+            decode: armo_nn::DecodeOptions::greedy(rigger.arae_config.max_joints.min(64)),
+        };
+        Self { rigger, options, point_seed: 0 }
+    }
+
+    /// The model shipped inside armo (`models/default`).
+    pub fn shipped() -> Result<Self, armo_nn::NetworkError> {
+        let files = ModelFiles {
+            config: include_str!("../../../models/default/config.json").to_string(),
+            latent_stats: include_str!("../../../models/default/latent_stats.json").to_string(),
+            arae_config: include_str!("../../../models/default/arae.json").to_string(),
+            arae_weights: include_bytes!("../../../models/default/arae.safetensors").to_vec(),
+            weights: include_bytes!("../../../models/default/model.safetensors").to_vec(),
+        };
+        Ok(Self::new(Rigger::from_files(files, "the shipped model")?))
+    }
+
+    pub fn rigger(&self) -> &Rigger {
+        &self.rigger
+    }
+
+    /// Candidate skeletons of `mesh` in model space, and the transform back to the mesh's space.
+    pub fn candidates(&self, mesh: &Mesh) -> Result<(Vec<Skeleton>, PointCloud, Normalization), RigError> {
+        if mesh.positions.is_empty() || mesh.triangles.is_empty() {
+            return Err(RigError::EmptyMesh);
+        }
+        let space = Normalization::model_space(mesh);
+        let local = Mesh {
+            positions: space.apply_all(&mesh.positions),
+            triangles: mesh.triangles.clone(),
+            normals: None,
+        };
+        let cloud = PointCloud::sample(&local, self.rigger.config.points, self.point_seed)
+            .ok_or(RigError::NoVolume)?;
+        let config = &self.rigger.arae_config;
+        let skeletons = self
+            .rigger
+            .skeleton_tokens(&cloud, &self.options)
+            .iter()
+            .filter_map(|tokens| {
+                detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair).ok()
+            })
+            .map(|d| d.skeleton)
+            .filter(|s| !s.is_empty() && s.validate().is_ok())
+            .collect();
+        Ok((skeletons, cloud, space))
+    }
+}
+
+impl SkeletonMethod for Learned {
+    fn name(&self) -> &'static str {
+        "learned"
+    }
+
+    fn skeleton(&self, mesh: &Mesh) -> Result<Skeleton, RigError> {
+        let (candidates, cloud, space) = self.candidates(mesh)?;
+        let best = candidates
+            .into_iter()
+            .map(|s| (fit_score(&s, &cloud), s))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, s)| s)
+            .ok_or(RigError::Decode)?;
+        let mut skeleton = best;
+        skeleton.positions = skeleton.positions.iter().map(|&p| space.invert(p)).collect();
+        Ok(skeleton)
+    }
+}
+
+/// How badly a skeleton (model space) fits a shape, without ground truth; lower is better. The
+/// mean distance from the surface to the nearest bone (a skeleton that reaches every limb leaves
+/// no surface far from a bone), plus how far joints stand outside the surface (a joint is outside
+/// where it lies on the outer side of its nearest surface point's normal).
+pub fn fit_score(skeleton: &Skeleton, cloud: &PointCloud) -> f32 {
+    let bones: Vec<(Vec3, Vec3)> = skeleton
+        .parents
+        .iter()
+        .enumerate()
+        .map(|(j, p)| (skeleton.positions[p.unwrap_or(j)], skeleton.positions[j]))
+        .collect();
+    let n = cloud.len().max(1) as f32;
+    let coverage: f32 = cloud
+        .positions
+        .iter()
+        .map(|&p| bones.iter().map(|&(a, b)| segment_distance(p, a, b)).fold(f32::INFINITY, f32::min))
+        .sum::<f32>()
+        / n;
+    let outside: f32 = skeleton
+        .positions
+        .iter()
+        .map(|&j| {
+            let (k, _) = cloud
+                .positions
+                .iter()
+                .enumerate()
+                .map(|(k, &p)| (k, p.distance_squared(j)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((0, 0.0));
+            (j - cloud.positions[k]).dot(cloud.normals[k]).max(0.0)
+        })
+        .sum::<f32>()
+        / skeleton.len().max(1) as f32;
+    coverage + outside
+}

@@ -1,0 +1,390 @@
+//! Training the learned rigger (paper §4.2, Fig. 3b): the point encoder and latent denoiser learn
+//! to predict, from a mesh's surface points, the latent a frozen ArAE gives its skeleton.
+//!
+//! Examples are meshes with their skeletons — generated (every category, the style mix of the
+//! config) and real (class-balanced), posed by the online augmentation with the mesh deformed by
+//! its own weights, mirrored at random — in model space. A batch depends only on (seed, step).
+//! The run folder is also a model folder ([`armo_nn::rigger`]): it gets a copy of the ArAE and the
+//! latent statistics when it is created.
+
+use std::path::{Path, PathBuf};
+
+use armo_core::LabelledModel;
+use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, LATENT_STATS};
+use armo_nn::{
+    ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, Example, LatentStats,
+    ORDERING, PointCloud, SamplerOptions, Schedule,
+};
+use armo_synth::{Category, Style, SynthConfig, generate};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+use crate::config::TrainConfig;
+use crate::run_dir::{RunDir, load_run, write_file};
+use crate::train::{Progress, Task};
+use crate::training_set::{HELD_OUT_SEED, HeldOut, posed_in_model_space};
+use crate::validation::{ValidationScore, score, summarize};
+
+/// Where the rigger's examples come from and how they are augmented.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigDataConfig {
+    /// Share of examples drawn from the real models (the rest from the generator).
+    pub real_fraction: f64,
+    pub pose_probability: f64,
+    /// Largest rotation per joint of a pose, degrees.
+    pub pose_max_degrees: f32,
+    /// Examples with more joints are skipped (≤ the ArAE's `max_joints`).
+    pub max_joints: usize,
+    pub mirror_probability: f64,
+    /// Generated shapes: the share of the low-poly style (the rest smooth).
+    pub lowpoly_share: f64,
+    /// Examples the latent statistics are measured on when the run starts.
+    pub stats_examples: usize,
+    /// Generated smooth shapes: surface-nets cells along the longest side, drawn from this range.
+    /// Coarser than the generator's default: 1,024 points read the same shape from a few thousand
+    /// triangles, and meshing is most of the time an example takes.
+    pub synth_resolution: (usize, usize),
+}
+
+/// A rigger run config (`configs/rig-*.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigRunConfig {
+    pub model: DenoiserConfig,
+    /// The ArAE run folder whose (frozen) latents the denoiser learns; copied into the run.
+    pub arae: String,
+    pub data: RigDataConfig,
+    pub train: TrainConfig,
+}
+
+impl RigRunConfig {
+    pub fn load(path: &Path) -> Result<Self, TrainError> {
+        let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
+        let config: Self = serde_json::from_str(&text)
+            .map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
+        config.model.validate().map_err(|e| TrainError::Config(format!("{}: model: {e}", path.display())))?;
+        let d = &config.data;
+        if ![d.real_fraction, d.pose_probability, d.mirror_probability, d.lowpoly_share]
+            .iter()
+            .all(|p| (0.0..=1.0).contains(p))
+        {
+            return Err(TrainError::Config(format!(
+                "{}: data: probabilities must be in [0, 1]",
+                path.display()
+            )));
+        }
+        let t = &config.train;
+        if t.steps == 0 || t.batch_size == 0 || t.parallel_shards == 0 || d.stats_examples == 0 {
+            return Err(TrainError::Config(format!(
+                "{}: steps, batch_size, parallel_shards and stats_examples must be positive",
+                path.display()
+            )));
+        }
+        Ok(config)
+    }
+}
+
+/// One training example: a shape's points and its skeleton's tokens.
+#[derive(Clone, Debug)]
+pub struct RigExample {
+    pub cloud: PointCloud,
+    pub skeleton: Example,
+}
+
+/// Everything the rigger's batches are drawn from.
+pub struct RigTrainingSet {
+    config: RigDataConfig,
+    synth: SynthConfig,
+    points: usize,
+    quantizer: armo_tokens::Quantizer,
+    /// Real training models grouped by category.
+    real: Vec<Vec<LabelledModel>>,
+}
+
+impl RigTrainingSet {
+    pub fn new(
+        config: RigDataConfig,
+        points: usize,
+        quantizer: armo_tokens::Quantizer,
+        real: Vec<LabelledModel>,
+    ) -> Self {
+        let mut groups: Vec<Vec<LabelledModel>> = Vec::new();
+        let mut names: Vec<String> = Vec::new();
+        for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
+            match names.iter().position(|n| *n == model.category) {
+                Some(i) => groups[i].push(model),
+                None => {
+                    names.push(model.category.clone());
+                    groups.push(vec![model]);
+                }
+            }
+        }
+        let synth = SynthConfig {
+            max_joints: config.max_joints,
+            style: Style::Mix,
+            lowpoly_share: config.lowpoly_share,
+            resolution: config.synth_resolution,
+        };
+        Self { config, synth, points, quantizer, real: groups }
+    }
+
+    pub fn real_models(&self) -> usize {
+        self.real.iter().map(Vec::len).sum()
+    }
+
+    /// The `size` examples of `step` (drawn in parallel; each from its own seed).
+    pub fn batch(&self, seed: u64, step: u64, size: usize) -> Vec<RigExample> {
+        (0..size)
+            .into_par_iter()
+            .map(|i| {
+                let mut rng = StdRng::seed_from_u64(
+                    seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                        ^ step.wrapping_mul(0xD6E8_FEB8_6659_FD93)
+                        ^ i as u64,
+                );
+                loop {
+                    if let Some(example) = self.draw(&mut rng) {
+                        return example;
+                    }
+                }
+            })
+            .collect()
+    }
+
+    fn draw(&self, rng: &mut StdRng) -> Option<RigExample> {
+        let c = &self.config;
+        let pose = rng.random_bool(c.pose_probability).then_some(c.pose_max_degrees.to_radians());
+        let generated;
+        let model = if !self.real.is_empty() && rng.random_bool(c.real_fraction) {
+            let group = &self.real[rng.random_range(0..self.real.len())];
+            &group[rng.random_range(0..group.len())].model
+        } else {
+            let category = Category::ALL[rng.random_range(0..Category::ALL.len())];
+            generated = generate(category, rng.random_range(0..HELD_OUT_SEED), &self.synth).model;
+            &generated
+        };
+        let (mesh, skeleton) = posed_in_model_space(model, pose, rng)?;
+        let mut cloud = PointCloud::sample(&mesh, self.points, rng.random())?;
+        let mut skeleton = skeleton;
+        if skeleton.is_empty() || skeleton.len() > c.max_joints {
+            return None;
+        }
+        if rng.random_bool(c.mirror_probability) {
+            cloud = cloud.mirrored();
+            skeleton.positions.iter_mut().for_each(|p| p.x = -p.x);
+        }
+        Some(RigExample { cloud, skeleton: Example::new(&skeleton, ORDERING, self.quantizer) })
+    }
+
+    /// Held-out generated shapes at rest: `count`, categories in turn, seeds no run trains on.
+    pub fn generated_validation(&self, count: usize) -> Vec<HeldOutShape> {
+        (0..count)
+            .into_par_iter()
+            .filter_map(|i| {
+                let category = Category::ALL[i % Category::ALL.len()];
+                let seed = HELD_OUT_SEED + i as u64;
+                let model = generate(category, seed, &self.synth).model;
+                HeldOutShape::new(format!("{} seed {seed}", category.as_str()), &model, self.points, seed)
+            })
+            .collect()
+    }
+}
+
+/// A held-out shape: its points in model space and its skeleton.
+#[derive(Clone, Debug)]
+pub struct HeldOutShape {
+    pub cloud: PointCloud,
+    pub skeleton: HeldOut,
+}
+
+impl HeldOutShape {
+    /// `model` at rest in model space, `points` sampled from `seed`.
+    pub fn new(label: String, model: &armo_core::Model, points: usize, seed: u64) -> Option<Self> {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let (mesh, skeleton) = posed_in_model_space(model, None, &mut rng)?;
+        let cloud = PointCloud::sample(&mesh, points, seed)?;
+        Some(Self { cloud, skeleton: HeldOut { label, skeleton } })
+    }
+}
+
+/// A named set of held-out shapes.
+pub struct ShapeSet {
+    pub name: String,
+    pub shapes: Vec<HeldOutShape>,
+}
+
+/// The rigger as a [`Task`] for the training loop.
+pub struct RigTask<'a> {
+    pub run: &'a RigRunConfig,
+    pub data: &'a RigTrainingSet,
+    pub validation: &'a [ShapeSet],
+    arae: ArAe,
+    arae_config: ArAeConfig,
+    arae_weights: PathBuf,
+    stats: LatentStats,
+    schedule: Schedule,
+}
+
+impl<'a> RigTask<'a> {
+    /// Loads the frozen ArAE of `run.arae` and measures the latent statistics.
+    pub fn new(
+        run: &'a RigRunConfig,
+        data: &'a RigTrainingSet,
+        validation: &'a [ShapeSet],
+    ) -> Result<Self, TrainError> {
+        let (arae_run, arae, arae_weights) = load_run(Path::new(&run.arae))?;
+        run.model.fits(&arae_run.model).map_err(|e| TrainError::Config(format!("arae {}: {e}", run.arae)))?;
+        if run.data.max_joints > arae_run.model.max_joints {
+            return Err(TrainError::Config(format!(
+                "data.max_joints {} exceeds the ArAE's max_joints {}",
+                run.data.max_joints, arae_run.model.max_joints
+            )));
+        }
+        let mut task = Self {
+            run,
+            data,
+            validation,
+            arae,
+            arae_config: arae_run.model,
+            arae_weights,
+            stats: LatentStats { mean: Vec::new(), std: Vec::new() },
+            schedule: Schedule::cosine(run.model.timesteps),
+        };
+        // Drawn from a seed no training step uses, the same for a fresh and a resumed run.
+        let examples = data.batch(run.train.seed ^ 0xA5A5_5A5A, 0, run.data.stats_examples);
+        task.stats = LatentStats::measure(&task.latents(&examples));
+        Ok(task)
+    }
+
+    /// ArAE latents `[B, M, C]` of the examples' skeletons (inference device, no gradient).
+    fn latents(&self, examples: &[RigExample]) -> Tensor<3> {
+        let device = Device::flex();
+        let skeletons: Vec<Example> = examples.iter().map(|e| e.skeleton.clone()).collect();
+        let parts: Vec<Tensor<3>> = skeletons
+            .chunks(64)
+            .map(|chunk| {
+                let batch =
+                    Batch::new(chunk, self.arae_config.vocab(), self.arae_config.frequency_bands, &device);
+                self.arae.encode(batch.features, batch.padding)
+            })
+            .collect();
+        Tensor::cat(parts, 0)
+    }
+
+    fn shard(&self, examples: &[RigExample], rng: &mut StdRng, device: &Device) -> DiffusionBatch {
+        let b = examples.len();
+        let (m, c) = (self.run.model.latent_tokens, self.run.model.latent_channels);
+        let latents = self.stats.normalize(self.latents(examples)).into_data();
+        let noise: Vec<f32> = (0..b * m * c).map(|_| StandardNormal.sample(rng)).collect();
+        let times: Vec<usize> = (0..b).map(|_| rng.random_range(1..=self.run.model.timesteps)).collect();
+        let dropped: Vec<f32> = (0..b)
+            .map(|_| if rng.random_bool(self.run.model.condition_dropout) { 1.0 } else { 0.0 })
+            .collect();
+        let clouds: Vec<&PointCloud> = examples.iter().map(|e| &e.cloud).collect();
+        DiffusionBatch {
+            points: armo_nn::points::point_batch(&clouds, self.run.model.point_bands, device),
+            latents: Tensor::from_data(latents, device),
+            noise: Tensor::from_data(TensorData::new(noise, [b, m, c]), device),
+            times,
+            dropped: Tensor::from_data(TensorData::new(dropped, [b, 1, 1]), device),
+        }
+    }
+
+    /// Skeleton tokens the rigger decodes for each shape (greedy, one candidate).
+    fn rig_tokens(&self, denoiser: &Denoiser, shapes: &[HeldOutShape]) -> Vec<Vec<u32>> {
+        let device = Device::flex();
+        let clouds: Vec<&PointCloud> = shapes.iter().map(|s| &s.cloud).collect();
+        let shape =
+            denoiser.shape_tokens(armo_nn::points::point_batch(&clouds, self.run.model.point_bands, &device));
+        let sampler = SamplerOptions::default();
+        let latent = armo_nn::diffusion::sample(
+            denoiser,
+            shape,
+            [self.run.model.latent_tokens, self.run.model.latent_channels],
+            &self.schedule,
+            &sampler,
+        );
+        let latent = self.stats.denormalize(latent);
+        armo_nn::decode(
+            &self.arae,
+            latent,
+            self.arae_config.vocab(),
+            &DecodeOptions::greedy(self.run.data.max_joints),
+        )
+    }
+}
+
+impl Task for RigTask<'_> {
+    type Model = Denoiser;
+    type Shard = DiffusionBatch;
+    type Config = RigRunConfig;
+
+    fn config(&self) -> &RigRunConfig {
+        self.run
+    }
+    fn train_config(&self) -> &TrainConfig {
+        &self.run.train
+    }
+    fn unit(&self) -> &'static str {
+        "examples"
+    }
+    fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<Denoiser, TrainError> {
+        let model = Denoiser::new(&self.run.model, device);
+        let Some(from) = &self.run.train.init_from else { return Ok(model) };
+        let from = RunDir::new(Path::new(from));
+        let weights = from.latest_weights()?;
+        progress.message(&format!("starting from the weights of {}", weights.display()));
+        Ok(armo_nn::load_module(model, &weights)?)
+    }
+    fn load_model(&self, weights: &Path, device: &Device) -> Result<Denoiser, TrainError> {
+        Ok(armo_nn::load_module(Denoiser::new(&self.run.model, device), weights)?)
+    }
+    fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
+        let bytes = std::fs::read(&self.arae_weights).map_err(|e| TrainError::io(&self.arae_weights, e))?;
+        write_file(&dir.root.join(ARAE_WEIGHTS), &bytes)?;
+        let arae = serde_json::to_string_pretty(&self.arae_config).expect("config serialises");
+        write_file(&dir.root.join(ARAE_CONFIG), arae.as_bytes())?;
+        let stats = serde_json::to_string(&self.stats).expect("stats serialise");
+        write_file(&dir.root.join(LATENT_STATS), stats.as_bytes())
+    }
+    fn shards(&self, step: u64, device: &Device) -> Vec<DiffusionBatch> {
+        let tc = &self.run.train;
+        let examples = self.data.batch(tc.seed, step, tc.batch_size);
+        let mut rng = StdRng::seed_from_u64(tc.seed ^ step.wrapping_mul(0x2545_F491_4F6C_DD1D));
+        let size = examples.len().div_ceil(tc.parallel_shards).max(1);
+        examples.chunks(size).map(|chunk| self.shard(chunk, &mut rng, device)).collect()
+    }
+    fn units(&self, shard: &DiffusionBatch) -> usize {
+        shard.examples()
+    }
+    fn loss_sum(&self, model: &Denoiser, shard: &DiffusionBatch) -> Tensor<1> {
+        model.loss_sum(shard, &self.schedule)
+    }
+    fn validate(&self, model: &Denoiser) -> Vec<ValidationScore> {
+        self.validation
+            .iter()
+            .filter(|s| !s.shapes.is_empty())
+            .map(|set| {
+                let scored = set
+                    .shapes
+                    .par_chunks(8)
+                    .flat_map_iter(|chunk| {
+                        let tokens = self.rig_tokens(model, chunk);
+                        chunk
+                            .iter()
+                            .zip(tokens)
+                            .map(|(shape, tokens)| score(&shape.skeleton, &tokens, &self.arae_config))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect();
+                summarize(&set.name, scored)
+            })
+            .collect()
+    }
+}
