@@ -127,6 +127,11 @@ impl ArAe {
     /// The cross-entropy of [`loss`](Self::loss) summed over the targets, not averaged.
     pub fn loss_sum(&self, batch: &Batch) -> Tensor<1> {
         let latent = self.encode(batch.features.clone(), batch.padding.clone());
+        self.decoding_loss_sum(latent, batch)
+    }
+
+    /// Next-token cross-entropy of `batch`'s tokens after `latent`, summed over the targets.
+    pub fn decoding_loss_sum(&self, latent: Tensor<3>, batch: &Batch) -> Tensor<1> {
         let logits = self.logits(latent, batch.inputs.clone());
         let [b, t, v] = logits.dims();
         let log_p = log_softmax(logits.reshape([b * t, v]), 1);

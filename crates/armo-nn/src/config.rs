@@ -154,3 +154,33 @@ impl DenoiserConfig {
         Ok(())
     }
 }
+
+/// The direct variant of the learned rigger (the paper's Table 2 "only GPT", MagicArticulate's
+/// design): a point encoder whose shape tokens take the latent's place before the ArAE's decoder,
+/// trained end to end by next-token cross-entropy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectConfig {
+    pub points: usize,
+    pub point_bands: usize,
+    pub d_model: usize,
+    pub heads: usize,
+    /// Self-attention layers over the shape tokens (as many tokens as the ArAE's latent has).
+    pub point_layers: usize,
+    pub mlp_ratio: usize,
+}
+
+impl DirectConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.d_model == 0 || self.heads == 0 || !self.d_model.is_multiple_of(self.heads) {
+            return Err(format!(
+                "d_model {} must be a positive multiple of heads {}",
+                self.d_model, self.heads
+            ));
+        }
+        if self.points == 0 || self.mlp_ratio == 0 {
+            return Err("points and mlp_ratio must be positive".into());
+        }
+        Ok(())
+    }
+}

@@ -13,6 +13,7 @@ pub mod batch;
 pub mod config;
 pub mod decode;
 pub mod diffusion;
+pub mod direct;
 pub mod features;
 pub mod nn;
 pub mod optim;
@@ -24,12 +25,13 @@ use std::path::{Path, PathBuf};
 
 pub use arae::ArAe;
 pub use batch::{Batch, Example};
-pub use config::{ArAeConfig, DenoiserConfig};
+pub use config::{ArAeConfig, DenoiserConfig, DirectConfig};
 pub use decode::{DecodeOptions, Pick, Sampling, Search, decode, reconstruct};
 pub use diffusion::{Denoiser, DiffusionBatch, LatentStats, SamplerOptions, Schedule};
+pub use direct::DirectRigger;
 pub use optim::{AdamW, AdamWSettings};
 pub use points::PointCloud;
-pub use rigger::{ModelFiles, RigOptions, Rigger};
+pub use rigger::{ModelFiles, NetworkTiming, RigOptions, Rigger};
 pub use weights::{load_module, load_module_bytes, load_weights, weights_bytes};
 
 /// The token order every ArAE in armo is trained on.

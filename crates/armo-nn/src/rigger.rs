@@ -8,13 +8,15 @@
 //! denoiser's weights: `model.safetensors`, or `checkpoint/model.safetensors` while it trains.
 
 use std::path::Path;
+use std::time::{Duration, Instant};
 
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor};
 use serde::Deserialize;
 
-use crate::config::{ArAeConfig, DenoiserConfig};
-use crate::decode::{DecodeOptions, decode};
+use crate::config::{ArAeConfig, DenoiserConfig, DirectConfig};
+use crate::decode::{DecodeOptions, Sampling, decode};
 use crate::diffusion::{Denoiser, LatentStats, SamplerOptions, Schedule, sample};
+use crate::direct::DirectRigger;
 use crate::points::{PointCloud, point_batch};
 use crate::weights::load_module_bytes;
 use crate::{ArAe, NetworkError};
@@ -66,20 +68,51 @@ pub struct RigOptions {
     pub decode: DecodeOptions,
 }
 
+/// Time spent in each stage of [`Rigger::skeleton_tokens_timed`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NetworkTiming {
+    /// Point features and the point encoder.
+    pub shape: Duration,
+    /// DDIM sampling of the latents (zero for the direct variant).
+    pub diffusion: Duration,
+    /// Autoregressive decoding of every candidate.
+    pub decoding: Duration,
+}
+
 /// A loaded learned rigger (CPU, no autodiff).
 pub struct Rigger {
-    pub arae: ArAe,
+    network: Network,
     pub arae_config: ArAeConfig,
-    pub denoiser: Denoiser,
-    pub config: DenoiserConfig,
-    pub stats: LatentStats,
+    /// Surface points the network reads, and their frequency bands.
+    pub points: usize,
+    point_bands: usize,
+}
+
+/// The two variants (see [`crate::diffusion`] and [`crate::direct`]).
+enum Network {
+    Diffusion(Box<DiffusionParts>),
+    Direct(Box<DirectRigger>),
+}
+
+struct DiffusionParts {
+    arae: ArAe,
+    denoiser: Denoiser,
+    config: DenoiserConfig,
+    stats: LatentStats,
     schedule: Schedule,
 }
 
-/// The part of a run config the rigger needs.
+/// The part of a run config the rigger needs: its model section, which tells the variants apart.
 #[derive(Deserialize)]
 struct ModelSection {
-    model: DenoiserConfig,
+    model: ModelConfig,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ModelConfig {
+    Diffusion(DenoiserConfig),
+    Direct(DirectConfig),
 }
 
 impl Rigger {
@@ -89,47 +122,118 @@ impl Rigger {
 
     /// Builds the rigger from a model's files; `name` says where they came from in errors.
     pub fn from_files(files: ModelFiles, name: &str) -> Result<Self, NetworkError> {
-        let parse = |what: &str, e: serde_json::Error| NetworkError::Weights(format!("{name}: {what}: {e}"));
-        let config = serde_json::from_str::<ModelSection>(&files.config).map_err(|e| parse(CONFIG, e))?.model;
+        let fail = |what: &str, e: String| NetworkError::Weights(format!("{name}: {what}: {e}"));
+        let model = serde_json::from_str::<ModelSection>(&files.config)
+            .map_err(|e| fail(CONFIG, format!("not a rigger's config ({e})")))?
+            .model;
         let arae_config: ArAeConfig =
-            serde_json::from_str(&files.arae_config).map_err(|e| parse(ARAE_CONFIG, e))?;
-        let stats: LatentStats =
-            serde_json::from_str(&files.latent_stats).map_err(|e| parse(LATENT_STATS, e))?;
-        config.validate().map_err(|e| NetworkError::Weights(format!("{name}: {CONFIG}: {e}")))?;
-        arae_config.validate().map_err(|e| NetworkError::Weights(format!("{name}: {ARAE_CONFIG}: {e}")))?;
-        config.fits(&arae_config).map_err(|e| NetworkError::Weights(format!("{name}: {e}")))?;
-        if stats.mean.len() != config.latent_channels || stats.std.len() != config.latent_channels {
-            return Err(NetworkError::Weights(format!(
-                "{name}: {LATENT_STATS}: one value per latent channel"
-            )));
-        }
+            serde_json::from_str(&files.arae_config).map_err(|e| fail(ARAE_CONFIG, e.to_string()))?;
+        arae_config.validate().map_err(|e| fail(ARAE_CONFIG, e))?;
         let device = Device::flex();
-        let arae = load_module_bytes(
-            ArAe::new(&arae_config, &device),
-            files.arae_weights,
-            &format!("{name}/{ARAE_WEIGHTS}"),
-        )?;
-        let denoiser =
-            load_module_bytes(Denoiser::new(&config, &device), files.weights, &format!("{name}/{WEIGHTS}"))?;
-        let schedule = Schedule::cosine(config.timesteps);
-        Ok(Self { arae, arae_config, denoiser, config, stats, schedule })
+        let arae = ArAe::new(&arae_config, &device);
+        let weights_name = format!("{name}/{WEIGHTS}");
+        let (network, points, point_bands) = match model {
+            ModelConfig::Diffusion(config) => {
+                config.validate().map_err(|e| fail(CONFIG, e))?;
+                config.fits(&arae_config).map_err(|e| fail(CONFIG, e))?;
+                let stats: LatentStats = serde_json::from_str(&files.latent_stats)
+                    .map_err(|e| fail(LATENT_STATS, e.to_string()))?;
+                if stats.mean.len() != config.latent_channels || stats.std.len() != config.latent_channels {
+                    return Err(fail(LATENT_STATS, "one value per latent channel is needed".into()));
+                }
+                let arae = load_module_bytes(arae, files.arae_weights, &format!("{name}/{ARAE_WEIGHTS}"))?;
+                let denoiser =
+                    load_module_bytes(Denoiser::new(&config, &device), files.weights, &weights_name)?;
+                let schedule = Schedule::cosine(config.timesteps);
+                let (points, bands) = (config.points, config.point_bands);
+                (
+                    Network::Diffusion(Box::new(DiffusionParts { arae, denoiser, config, stats, schedule })),
+                    points,
+                    bands,
+                )
+            }
+            ModelConfig::Direct(config) => {
+                config.validate().map_err(|e| fail(CONFIG, e))?;
+                let direct = DirectRigger::new(&config, &arae_config, arae, &device);
+                let direct = load_module_bytes(direct, files.weights, &weights_name)?;
+                (Network::Direct(Box::new(direct)), config.points, config.point_bands)
+            }
+        };
+        Ok(Self { network, arae_config, points, point_bands })
+    }
+
+    /// Which variant this is: "diffusion" or "direct".
+    pub fn variant(&self) -> &'static str {
+        match self.network {
+            Network::Diffusion(_) => "diffusion",
+            Network::Direct(_) => "direct",
+        }
     }
 
     /// Skeleton token sequences (coordinates only) for `cloud`, a shape in model space with
-    /// [`DenoiserConfig::points`] points: one per candidate latent.
+    /// [`Rigger::points`] points: one per candidate (a latent drawn by diffusion; the direct
+    /// variant samples its tokens instead, greedily for the first candidate).
     pub fn skeleton_tokens(&self, cloud: &PointCloud, options: &RigOptions) -> Vec<Vec<u32>> {
+        self.skeleton_tokens_timed(cloud, options).0
+    }
+
+    /// [`Rigger::skeleton_tokens`], and how long each stage took.
+    pub fn skeleton_tokens_timed(
+        &self,
+        cloud: &PointCloud,
+        options: &RigOptions,
+    ) -> (Vec<Vec<u32>>, NetworkTiming) {
+        let start = Instant::now();
         let device = Device::flex();
         let k = options.candidates.max(1);
-        let points = point_batch(&[cloud], self.config.point_bands, &device);
-        let shape = self.denoiser.shape_tokens(points).repeat_dim(0, k);
-        let latent = sample(
-            &self.denoiser,
-            shape,
-            [self.config.latent_tokens, self.config.latent_channels],
-            &self.schedule,
-            &options.sampler,
-        );
-        let latent = self.stats.denormalize(latent);
-        decode(&self.arae, latent, self.arae_config.vocab(), &options.decode)
+        let points = point_batch(&[cloud], self.point_bands, &device);
+        let vocab = self.arae_config.vocab();
+        match &self.network {
+            Network::Diffusion(parts) => {
+                let DiffusionParts { arae, denoiser, config, stats, schedule } = parts.as_ref();
+                let shape = denoiser.shape_tokens(points).repeat_dim(0, k);
+                let encoded = Instant::now();
+                let latent = sample(
+                    denoiser,
+                    shape,
+                    [config.latent_tokens, config.latent_channels],
+                    schedule,
+                    &options.sampler,
+                );
+                let latent = stats.denormalize(latent);
+                // Tensors are lazy: read the latent back so its time is not counted as decoding.
+                let latent = Tensor::<3>::from_data(latent.into_data(), &device);
+                let sampled = Instant::now();
+                let tokens = decode(arae, latent, vocab, &options.decode);
+                let timing = NetworkTiming {
+                    shape: encoded - start,
+                    diffusion: sampled - encoded,
+                    decoding: sampled.elapsed(),
+                };
+                (tokens, timing)
+            }
+            Network::Direct(direct) => {
+                let latent = direct.latent(points);
+                let latent = Tensor::<3>::from_data(latent.into_data(), &device);
+                let encoded = Instant::now();
+                let mut out = decode(&direct.arae, latent.clone(), vocab, &options.decode);
+                for c in 1..k {
+                    let sampling = Sampling {
+                        temperature: 0.7,
+                        top_k: 0,
+                        top_p: 0.95,
+                        seed: options.sampler.seed + c as u64,
+                    };
+                    let decode_options = DecodeOptions { sampling, ..options.decode };
+                    out.extend(decode(&direct.arae, latent.clone(), vocab, &decode_options));
+                }
+                let timing = NetworkTiming {
+                    shape: encoded - start,
+                    diffusion: Duration::ZERO,
+                    decoding: encoded.elapsed(),
+                };
+                (out, timing)
+            }
+        }
     }
 }

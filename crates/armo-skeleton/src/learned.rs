@@ -5,7 +5,9 @@
 
 use armo_core::{Mesh, Normalization, Skeleton, Vec3};
 use armo_geom::segment::segment_distance;
-use armo_nn::{ModelFiles, PointCloud, RigOptions, Rigger};
+use std::time::{Duration, Instant};
+
+use armo_nn::{ModelFiles, NetworkTiming, PointCloud, RigOptions, Rigger};
 use armo_tokens::{Strictness, detokenize};
 
 use crate::{RigError, SkeletonMethod};
@@ -44,8 +46,10 @@ impl Learned {
         &self.rigger
     }
 
-    /// Candidate skeletons of `mesh` in model space, and the transform back to the mesh's space.
-    pub fn candidates(&self, mesh: &Mesh) -> Result<(Vec<Skeleton>, PointCloud, Normalization), RigError> {
+    /// Candidate skeletons of `mesh` in model space, the points they were read from, the
+    /// transform back to the mesh's space, and the time of each stage.
+    pub fn candidates(&self, mesh: &Mesh) -> Result<Candidates, RigError> {
+        let start = Instant::now();
         if mesh.positions.is_empty() || mesh.triangles.is_empty() {
             return Err(RigError::EmptyMesh);
         }
@@ -55,12 +59,12 @@ impl Learned {
             triangles: mesh.triangles.clone(),
             normals: None,
         };
-        let cloud = PointCloud::sample(&local, self.rigger.config.points, self.point_seed)
-            .ok_or(RigError::NoVolume)?;
+        let cloud =
+            PointCloud::sample(&local, self.rigger.points, self.point_seed).ok_or(RigError::NoVolume)?;
+        let sampled = start.elapsed();
         let config = &self.rigger.arae_config;
-        let skeletons = self
-            .rigger
-            .skeleton_tokens(&cloud, &self.options)
+        let (tokens, network) = self.rigger.skeleton_tokens_timed(&cloud, &self.options);
+        let skeletons = tokens
             .iter()
             .filter_map(|tokens| {
                 detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair).ok()
@@ -68,8 +72,39 @@ impl Learned {
             .map(|d| d.skeleton)
             .filter(|s| !s.is_empty() && s.validate().is_ok())
             .collect();
-        Ok((skeletons, cloud, space))
+        Ok(Candidates { skeletons, cloud, space, timing: LearnedTiming { points: sampled, network } })
     }
+
+    /// The best candidate skeleton of `mesh` in the mesh's space, and the time of each stage.
+    pub fn skeleton_timed(&self, mesh: &Mesh) -> Result<(Skeleton, LearnedTiming), RigError> {
+        let Candidates { skeletons, cloud, space, timing } = self.candidates(mesh)?;
+        let mut best = skeletons
+            .into_iter()
+            .map(|s| (fit_score(&s, &cloud), s))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, s)| s)
+            .ok_or(RigError::Decode)?;
+        best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
+        Ok((best, timing))
+    }
+}
+
+/// What [`Learned::candidates`] returns.
+pub struct Candidates {
+    /// Valid skeletons, model space.
+    pub skeletons: Vec<Skeleton>,
+    pub cloud: PointCloud,
+    /// Model space of the mesh (invert it to go back).
+    pub space: Normalization,
+    pub timing: LearnedTiming,
+}
+
+/// Time spent in each stage of the learned rigger.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LearnedTiming {
+    /// Model space and surface sampling.
+    pub points: Duration,
+    pub network: NetworkTiming,
 }
 
 impl SkeletonMethod for Learned {
@@ -78,16 +113,7 @@ impl SkeletonMethod for Learned {
     }
 
     fn skeleton(&self, mesh: &Mesh) -> Result<Skeleton, RigError> {
-        let (candidates, cloud, space) = self.candidates(mesh)?;
-        let best = candidates
-            .into_iter()
-            .map(|s| (fit_score(&s, &cloud), s))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, s)| s)
-            .ok_or(RigError::Decode)?;
-        let mut skeleton = best;
-        skeleton.positions = skeleton.positions.iter().map(|&p| space.invert(p)).collect();
-        Ok(skeleton)
+        self.skeleton_timed(mesh).map(|(skeleton, _)| skeleton)
     }
 }
 

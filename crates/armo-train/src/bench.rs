@@ -4,6 +4,8 @@
 
 use std::time::Instant;
 
+use serde::Serialize;
+
 use armo_core::{Skeleton, Vec3};
 use burn::module::Module;
 use burn::tensor::Device;
@@ -106,4 +108,74 @@ pub fn run(
         decode_ms_per_token: per_token[1],
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
     }
+}
+
+/// What [`denoiser`] measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct DenoiserBench {
+    pub parameters: usize,
+    pub batch_size: usize,
+    /// Median seconds of a training step on a fixed batch (no data generation).
+    pub step_seconds: f64,
+    /// Training examples drawn per second (generated shapes meshed, posed, sampled).
+    pub examples_per_second: f64,
+}
+
+/// Training steps of the denoiser of `run` on a fixed batch of generated shapes with random
+/// latents (after 2 warm-up steps; median of `steps`), and how fast examples are generated.
+pub fn denoiser(run: &crate::rig::RigRunConfig, steps: usize) -> DenoiserBench {
+    use armo_nn::diffusion::gaussian;
+    use armo_nn::{Denoiser, DiffusionBatch, PointCloud, Schedule};
+    use burn::tensor::{Tensor, TensorData};
+
+    let config = &run.model;
+    let data =
+        crate::rig::RigTrainingSet::new(run.data.clone(), config.points, Default::default(), Vec::new());
+    let b = run.train.batch_size;
+    let start = Instant::now();
+    let examples = data.batch(run.train.seed, 1, b);
+    let examples_per_second = b as f64 / start.elapsed().as_secs_f64();
+    let device = Device::flex().autodiff();
+    device.seed(0);
+    let schedule = Schedule::cosine(config.timesteps);
+    let size = b.div_ceil(run.train.parallel_shards.max(1));
+    let shards: Vec<DiffusionBatch> = examples
+        .chunks(size)
+        .enumerate()
+        .map(|(i, chunk)| {
+            let clouds: Vec<&PointCloud> = chunk.iter().map(|e| &e.cloud).collect();
+            let n = chunk.len();
+            let dims = [n, config.latent_tokens, config.latent_channels];
+            DiffusionBatch {
+                points: armo_nn::points::point_batch(&clouds, config.point_bands, &device),
+                latents: gaussian(dims, i as u64, &device),
+                noise: gaussian(dims, 100 + i as u64, &device),
+                times: (0..n).map(|k| 1 + (k * 37) % config.timesteps).collect(),
+                dropped: Tensor::from_data(TensorData::new(vec![0.0f32; n], [n, 1, 1]), &device),
+            }
+        })
+        .collect();
+    let mut model = Denoiser::new(config, &device);
+    let parameters = model.num_params();
+    let mut optimizer =
+        AdamW::new(AdamWSettings { beta1: 0.9, beta2: 0.99, epsilon: 1e-8, weight_decay: 0.01 });
+    let mut times = Vec::new();
+    for i in 0..steps.max(1) + 2 {
+        let start = Instant::now();
+        let (m, _, _) = crate::train::optimization_step(
+            model,
+            &mut optimizer,
+            &shards,
+            b,
+            |d, s| d.loss_sum(s, &schedule),
+            1e-4,
+            1.0,
+        );
+        model = m;
+        if i >= 2 {
+            times.push(start.elapsed().as_secs_f64());
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    DenoiserBench { parameters, batch_size: b, step_seconds: times[times.len() / 2], examples_per_second }
 }

@@ -2,8 +2,10 @@
 //! the training data — generated skeletons and real rigged models, class-balanced and posed — and
 //! the held-out sets ([`training_set`], [`dataset`] loads real models from a manifest or Parquet shards),
 //! the run folder with its durable, resumable checkpoints, logs and plot ([`run_dir`]), the
-//! sharded optimisation step and the loop ([`train`]), validation that decodes held-out skeletons
-//! and scores them ([`validation`]), and the training benchmark ([`bench`]).
+//! sharded optimisation step and the loop, generic over a [`Task`] ([`train`]), validation that
+//! decodes held-out skeletons and scores them ([`validation`]), the learned rigger's tasks — latent
+//! diffusion and the direct variant — with their meshes-and-skeletons data ([`rig`]), and the
+//! training benchmarks ([`bench`]).
 //!
 //! Networks, the optimiser and decoding are armo-nn's; this crate drives them.
 

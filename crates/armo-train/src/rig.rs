@@ -10,10 +10,11 @@
 use std::path::{Path, PathBuf};
 
 use armo_core::LabelledModel;
+use armo_nn::points::point_batch;
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, LATENT_STATS};
 use armo_nn::{
-    ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, Example, LatentStats,
-    ORDERING, PointCloud, SamplerOptions, Schedule,
+    ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, DirectConfig,
+    DirectRigger, Example, LatentStats, ORDERING, PointCloud, SamplerOptions, Schedule,
 };
 use armo_synth::{Category, Style, SynthConfig, generate};
 use burn::tensor::{Device, Tensor, TensorData};
@@ -66,28 +67,33 @@ pub struct RigRunConfig {
 impl RigRunConfig {
     pub fn load(path: &Path) -> Result<Self, TrainError> {
         let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
-        let config: Self = serde_json::from_str(&text)
-            .map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
-        config.model.validate().map_err(|e| TrainError::Config(format!("{}: model: {e}", path.display())))?;
-        let d = &config.data;
-        if ![d.real_fraction, d.pose_probability, d.mirror_probability, d.lowpoly_share]
-            .iter()
-            .all(|p| (0.0..=1.0).contains(p))
-        {
-            return Err(TrainError::Config(format!(
-                "{}: data: probabilities must be in [0, 1]",
-                path.display()
-            )));
-        }
-        let t = &config.train;
-        if t.steps == 0 || t.batch_size == 0 || t.parallel_shards == 0 || d.stats_examples == 0 {
-            return Err(TrainError::Config(format!(
-                "{}: steps, batch_size, parallel_shards and stats_examples must be positive",
-                path.display()
-            )));
-        }
+        Self::parse(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))
+    }
+
+    /// A diffusion rigger config from JSON text, checked whole.
+    fn parse(text: &str) -> Result<Self, String> {
+        let config: Self = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        config.model.validate().map_err(|e| format!("model: {e}"))?;
+        check_data(&config.data, &config.train)?;
         Ok(config)
     }
+}
+
+/// The rules both rigger configs' data and train sections meet.
+fn check_data(d: &RigDataConfig, t: &TrainConfig) -> Result<(), String> {
+    if ![d.real_fraction, d.pose_probability, d.mirror_probability, d.lowpoly_share]
+        .iter()
+        .all(|p| (0.0..=1.0).contains(p))
+    {
+        return Err("data: probabilities must be in [0, 1]".into());
+    }
+    if t.steps == 0 || t.batch_size == 0 || t.parallel_shards == 0 || d.stats_examples == 0 {
+        return Err("steps, batch_size, parallel_shards and stats_examples must be positive".into());
+    }
+    if t.log_every == 0 || t.validate_every == 0 || t.checkpoint_every == 0 {
+        return Err("train: log_every, validate_every and checkpoint_every must be positive".into());
+    }
+    Ok(())
 }
 
 /// One training example: a shape's points and its skeleton's tokens.
@@ -219,15 +225,99 @@ pub struct ShapeSet {
     pub shapes: Vec<HeldOutShape>,
 }
 
-/// The rigger as a [`Task`] for the training loop.
+/// What both rigger variants take from their ArAE run: the network, its config, the weights
+/// file (copied into the run folder) and the statistics of its latents.
+struct FrozenArAe {
+    arae: ArAe,
+    config: ArAeConfig,
+    weights: PathBuf,
+    stats: LatentStats,
+}
+
+impl FrozenArAe {
+    /// Loads the ArAE run at `path` and measures its latents on `data`'s examples of a seed no
+    /// training step uses (the same for a fresh and a resumed run).
+    fn load(path: &str, data: &RigTrainingSet, seed: u64, examples: usize) -> Result<Self, TrainError> {
+        let (run, arae, weights) = load_run(Path::new(path))?;
+        if data.config.max_joints > run.model.max_joints {
+            return Err(TrainError::Config(format!(
+                "data.max_joints {} exceeds the ArAE's max_joints {}",
+                data.config.max_joints, run.model.max_joints
+            )));
+        }
+        let mut frozen = Self {
+            arae,
+            config: run.model,
+            weights,
+            stats: LatentStats { mean: Vec::new(), std: Vec::new() },
+        };
+        let examples = data.batch(seed ^ 0xA5A5_5A5A, 0, examples);
+        frozen.stats = LatentStats::measure(&frozen.latents(&examples));
+        Ok(frozen)
+    }
+
+    /// ArAE latents `[B, M, C]` of the examples' skeletons (inference device, no gradient).
+    fn latents(&self, examples: &[RigExample]) -> Tensor<3> {
+        let device = Device::flex();
+        let skeletons: Vec<Example> = examples.iter().map(|e| e.skeleton.clone()).collect();
+        let parts: Vec<Tensor<3>> = skeletons
+            .chunks(64)
+            .map(|chunk| {
+                let batch = Batch::new(chunk, self.config.vocab(), self.config.frequency_bands, &device);
+                self.arae.encode(batch.features, batch.padding)
+            })
+            .collect();
+        Tensor::cat(parts, 0)
+    }
+
+    /// Writes the ArAE and the latent statistics into a new run folder (a model folder).
+    fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
+        let bytes = std::fs::read(&self.weights).map_err(|e| TrainError::io(&self.weights, e))?;
+        write_file(&dir.root.join(ARAE_WEIGHTS), &bytes)?;
+        let arae = serde_json::to_string_pretty(&self.config).expect("config serialises");
+        write_file(&dir.root.join(ARAE_CONFIG), arae.as_bytes())?;
+        let stats = serde_json::to_string(&self.stats).expect("stats serialise");
+        write_file(&dir.root.join(LATENT_STATS), stats.as_bytes())
+    }
+
+    /// Scores of the skeletons `tokens_of` decodes for each held-out set, by chunks of 8 shapes.
+    fn validate(
+        &self,
+        sets: &[ShapeSet],
+        tokens_of: impl Fn(&[HeldOutShape]) -> Vec<Vec<u32>> + Sync,
+    ) -> Vec<ValidationScore> {
+        sets.iter()
+            .filter(|s| !s.shapes.is_empty())
+            .map(|set| {
+                let scored = set
+                    .shapes
+                    .par_chunks(8)
+                    .flat_map_iter(|chunk| {
+                        let tokens = tokens_of(chunk);
+                        chunk
+                            .iter()
+                            .zip(tokens)
+                            .map(|(shape, tokens)| score(&shape.skeleton, &tokens, &self.config))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect();
+                summarize(&set.name, scored)
+            })
+            .collect()
+    }
+}
+
+fn point_features(shapes: &[HeldOutShape], bands: usize, device: &Device) -> Tensor<3> {
+    let clouds: Vec<&PointCloud> = shapes.iter().map(|s| &s.cloud).collect();
+    point_batch(&clouds, bands, device)
+}
+
+/// The diffusion rigger as a [`Task`] for the training loop.
 pub struct RigTask<'a> {
     pub run: &'a RigRunConfig,
     pub data: &'a RigTrainingSet,
     pub validation: &'a [ShapeSet],
-    arae: ArAe,
-    arae_config: ArAeConfig,
-    arae_weights: PathBuf,
-    stats: LatentStats,
+    frozen: FrozenArAe,
     schedule: Schedule,
 }
 
@@ -238,49 +328,15 @@ impl<'a> RigTask<'a> {
         data: &'a RigTrainingSet,
         validation: &'a [ShapeSet],
     ) -> Result<Self, TrainError> {
-        let (arae_run, arae, arae_weights) = load_run(Path::new(&run.arae))?;
-        run.model.fits(&arae_run.model).map_err(|e| TrainError::Config(format!("arae {}: {e}", run.arae)))?;
-        if run.data.max_joints > arae_run.model.max_joints {
-            return Err(TrainError::Config(format!(
-                "data.max_joints {} exceeds the ArAE's max_joints {}",
-                run.data.max_joints, arae_run.model.max_joints
-            )));
-        }
-        let mut task = Self {
-            run,
-            data,
-            validation,
-            arae,
-            arae_config: arae_run.model,
-            arae_weights,
-            stats: LatentStats { mean: Vec::new(), std: Vec::new() },
-            schedule: Schedule::cosine(run.model.timesteps),
-        };
-        // Drawn from a seed no training step uses, the same for a fresh and a resumed run.
-        let examples = data.batch(run.train.seed ^ 0xA5A5_5A5A, 0, run.data.stats_examples);
-        task.stats = LatentStats::measure(&task.latents(&examples));
-        Ok(task)
-    }
-
-    /// ArAE latents `[B, M, C]` of the examples' skeletons (inference device, no gradient).
-    fn latents(&self, examples: &[RigExample]) -> Tensor<3> {
-        let device = Device::flex();
-        let skeletons: Vec<Example> = examples.iter().map(|e| e.skeleton.clone()).collect();
-        let parts: Vec<Tensor<3>> = skeletons
-            .chunks(64)
-            .map(|chunk| {
-                let batch =
-                    Batch::new(chunk, self.arae_config.vocab(), self.arae_config.frequency_bands, &device);
-                self.arae.encode(batch.features, batch.padding)
-            })
-            .collect();
-        Tensor::cat(parts, 0)
+        let frozen = FrozenArAe::load(&run.arae, data, run.train.seed, run.data.stats_examples)?;
+        run.model.fits(&frozen.config).map_err(|e| TrainError::Config(format!("arae {}: {e}", run.arae)))?;
+        Ok(Self { run, data, validation, frozen, schedule: Schedule::cosine(run.model.timesteps) })
     }
 
     fn shard(&self, examples: &[RigExample], rng: &mut StdRng, device: &Device) -> DiffusionBatch {
         let b = examples.len();
         let (m, c) = (self.run.model.latent_tokens, self.run.model.latent_channels);
-        let latents = self.stats.normalize(self.latents(examples)).into_data();
+        let latents = self.frozen.stats.normalize(self.frozen.latents(examples)).into_data();
         let noise: Vec<f32> = (0..b * m * c).map(|_| StandardNormal.sample(rng)).collect();
         let times: Vec<usize> = (0..b).map(|_| rng.random_range(1..=self.run.model.timesteps)).collect();
         let dropped: Vec<f32> = (0..b)
@@ -288,7 +344,7 @@ impl<'a> RigTask<'a> {
             .collect();
         let clouds: Vec<&PointCloud> = examples.iter().map(|e| &e.cloud).collect();
         DiffusionBatch {
-            points: armo_nn::points::point_batch(&clouds, self.run.model.point_bands, device),
+            points: point_batch(&clouds, self.run.model.point_bands, device),
             latents: Tensor::from_data(latents, device),
             noise: Tensor::from_data(TensorData::new(noise, [b, m, c]), device),
             times,
@@ -296,25 +352,23 @@ impl<'a> RigTask<'a> {
         }
     }
 
-    /// Skeleton tokens the rigger decodes for each shape (greedy, one candidate).
+    /// Skeleton tokens the rigger decodes for each shape (DDIM, greedy, one candidate).
     fn rig_tokens(&self, denoiser: &Denoiser, shapes: &[HeldOutShape]) -> Vec<Vec<u32>> {
-        let device = Device::flex();
-        let clouds: Vec<&PointCloud> = shapes.iter().map(|s| &s.cloud).collect();
         let shape =
-            denoiser.shape_tokens(armo_nn::points::point_batch(&clouds, self.run.model.point_bands, &device));
-        let sampler = SamplerOptions::default();
+            denoiser.shape_tokens(point_features(shapes, self.run.model.point_bands, &Device::flex()));
         let latent = armo_nn::diffusion::sample(
             denoiser,
             shape,
             [self.run.model.latent_tokens, self.run.model.latent_channels],
             &self.schedule,
-            &sampler,
+            &SamplerOptions::default(),
         );
-        let latent = self.stats.denormalize(latent);
+        let latent = self.frozen.stats.denormalize(latent);
+        let frozen = &self.frozen;
         armo_nn::decode(
-            &self.arae,
+            &frozen.arae,
             latent,
-            self.arae_config.vocab(),
+            frozen.config.vocab(),
             &DecodeOptions::greedy(self.run.data.max_joints),
         )
     }
@@ -346,12 +400,7 @@ impl Task for RigTask<'_> {
         Ok(armo_nn::load_module(Denoiser::new(&self.run.model, device), weights)?)
     }
     fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
-        let bytes = std::fs::read(&self.arae_weights).map_err(|e| TrainError::io(&self.arae_weights, e))?;
-        write_file(&dir.root.join(ARAE_WEIGHTS), &bytes)?;
-        let arae = serde_json::to_string_pretty(&self.arae_config).expect("config serialises");
-        write_file(&dir.root.join(ARAE_CONFIG), arae.as_bytes())?;
-        let stats = serde_json::to_string(&self.stats).expect("stats serialise");
-        write_file(&dir.root.join(LATENT_STATS), stats.as_bytes())
+        self.frozen.prepare(dir)
     }
     fn shards(&self, step: u64, device: &Device) -> Vec<DiffusionBatch> {
         let tc = &self.run.train;
@@ -367,24 +416,130 @@ impl Task for RigTask<'_> {
         model.loss_sum(shard, &self.schedule)
     }
     fn validate(&self, model: &Denoiser) -> Vec<ValidationScore> {
-        self.validation
-            .iter()
-            .filter(|s| !s.shapes.is_empty())
-            .map(|set| {
-                let scored = set
-                    .shapes
-                    .par_chunks(8)
-                    .flat_map_iter(|chunk| {
-                        let tokens = self.rig_tokens(model, chunk);
-                        chunk
-                            .iter()
-                            .zip(tokens)
-                            .map(|(shape, tokens)| score(&shape.skeleton, &tokens, &self.arae_config))
-                            .collect::<Vec<_>>()
-                    })
-                    .collect();
-                summarize(&set.name, scored)
+        self.frozen.validate(self.validation, |shapes| self.rig_tokens(model, shapes))
+    }
+}
+
+/// A direct-variant rigger run config (`configs/rig-direct-*.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectRunConfig {
+    pub model: DirectConfig,
+    /// The ArAE run folder whose decoder the rigger starts from (and fine-tunes).
+    pub arae: String,
+    pub data: RigDataConfig,
+    pub train: TrainConfig,
+}
+
+/// Either rigger run config, told apart by their model sections.
+pub enum AnyRigRun {
+    Diffusion(RigRunConfig),
+    Direct(DirectRunConfig),
+}
+
+impl AnyRigRun {
+    pub fn load(path: &Path) -> Result<Self, TrainError> {
+        let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
+        let direct = serde_json::from_str::<DirectRunConfig>(&text);
+        let config = match (RigRunConfig::parse(&text), direct) {
+            (Ok(diffusion), _) => return Ok(Self::Diffusion(diffusion)),
+            (Err(_), Ok(direct)) => direct,
+            (Err(diffusion), Err(direct)) => {
+                return Err(TrainError::Config(format!(
+                    "{}: neither a diffusion rigger config ({diffusion}) nor a direct one ({direct})",
+                    path.display()
+                )));
+            }
+        };
+        config.model.validate().map_err(|e| TrainError::Config(format!("{}: model: {e}", path.display())))?;
+        check_data(&config.data, &config.train)
+            .map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
+        Ok(Self::Direct(config))
+    }
+}
+
+/// The direct variant as a [`Task`]: point encoder + ArAE decoder, cross-entropy.
+pub struct DirectTask<'a> {
+    pub run: &'a DirectRunConfig,
+    pub data: &'a RigTrainingSet,
+    pub validation: &'a [ShapeSet],
+    frozen: FrozenArAe,
+}
+
+impl<'a> DirectTask<'a> {
+    pub fn new(
+        run: &'a DirectRunConfig,
+        data: &'a RigTrainingSet,
+        validation: &'a [ShapeSet],
+    ) -> Result<Self, TrainError> {
+        let frozen = FrozenArAe::load(&run.arae, data, run.train.seed, run.data.stats_examples)?;
+        Ok(Self { run, data, validation, frozen })
+    }
+}
+
+/// The tensors of one part of a direct-variant step.
+pub struct DirectShard {
+    points: Tensor<3>,
+    tokens: Batch,
+}
+
+impl Task for DirectTask<'_> {
+    type Model = DirectRigger;
+    type Shard = DirectShard;
+    type Config = DirectRunConfig;
+
+    fn config(&self) -> &DirectRunConfig {
+        self.run
+    }
+    fn train_config(&self) -> &TrainConfig {
+        &self.run.train
+    }
+    fn unit(&self) -> &'static str {
+        "tokens"
+    }
+    fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<DirectRigger, TrainError> {
+        let arae = armo_nn::load_weights(&self.frozen.config, &self.frozen.weights, device)?;
+        progress.message(&format!("decoder from {}", self.frozen.weights.display()));
+        Ok(DirectRigger::new(&self.run.model, &self.frozen.config, arae, device))
+    }
+    fn load_model(&self, weights: &Path, device: &Device) -> Result<DirectRigger, TrainError> {
+        let arae = ArAe::new(&self.frozen.config, device);
+        Ok(armo_nn::load_module(
+            DirectRigger::new(&self.run.model, &self.frozen.config, arae, device),
+            weights,
+        )?)
+    }
+    fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
+        self.frozen.prepare(dir)
+    }
+    fn shards(&self, step: u64, device: &Device) -> Vec<DirectShard> {
+        let tc = &self.run.train;
+        let examples = self.data.batch(tc.seed, step, tc.batch_size);
+        let size = examples.len().div_ceil(tc.parallel_shards).max(1);
+        let config = &self.frozen.config;
+        examples
+            .chunks(size)
+            .map(|chunk| {
+                let clouds: Vec<&PointCloud> = chunk.iter().map(|e| &e.cloud).collect();
+                let skeletons: Vec<Example> = chunk.iter().map(|e| e.skeleton.clone()).collect();
+                DirectShard {
+                    points: point_batch(&clouds, self.run.model.point_bands, device),
+                    tokens: Batch::new(&skeletons, config.vocab(), config.frequency_bands, device),
+                }
             })
             .collect()
+    }
+    fn units(&self, shard: &DirectShard) -> usize {
+        shard.tokens.target_count
+    }
+    fn loss_sum(&self, model: &DirectRigger, shard: &DirectShard) -> Tensor<1> {
+        model.loss_sum(shard.points.clone(), &shard.tokens)
+    }
+    fn validate(&self, model: &DirectRigger) -> Vec<ValidationScore> {
+        self.frozen.validate(self.validation, |shapes| {
+            let latent = model.latent(point_features(shapes, self.run.model.point_bands, &Device::flex()));
+            let options = DecodeOptions::greedy(self.run.data.max_joints);
+            armo_nn::decode(&model.arae, latent, self.frozen.config.vocab(), &options)
+        })
     }
 }

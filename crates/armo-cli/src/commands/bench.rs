@@ -50,6 +50,21 @@ enum What {
         #[arg(long)]
         json: Option<std::path::PathBuf>,
     },
+    /// End-to-end latency of `armo rig` per stage (surface points, shape encoder, diffusion,
+    /// decoding, skinning, GLB write) on a synthetic star-shaped creature, peak memory, and the
+    /// denoiser's training throughput.
+    Rig {
+        #[arg(long, default_value_t = 20_000)]
+        triangles: usize,
+        #[command(flatten)]
+        learned: super::LearnedArgs,
+        /// Timed runs (after one warm-up; the median of each stage is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Also time training steps of this rigger config on a fixed batch, and example generation.
+        #[arg(long)]
+        train_config: Option<std::path::PathBuf>,
+    },
     /// Time and peak memory of a skinning method on a synthetic star-shaped creature.
     Skin {
         #[arg(long, default_value_t = 50_000)]
@@ -98,6 +113,9 @@ pub fn run(args: Args) -> Result<()> {
             }
             Ok(())
         }
+        What::Rig { triangles, learned, repeat, train_config } => {
+            rig(triangles, &learned, repeat, train_config.as_deref())
+        }
         What::Skin { triangles, joints, resolution, method, repeat } => {
             let (mesh, skeleton) = star_creature(triangles, joints, 6);
             let options =
@@ -136,6 +154,90 @@ pub fn run(args: Args) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn rig(
+    triangles: usize,
+    learned: &super::LearnedArgs,
+    repeat: usize,
+    train_config: Option<&std::path::Path>,
+) -> Result<()> {
+    let options = learned.options();
+    let method = match &options.model {
+        Some(dir) => armo_skeleton::Learned::new(armo_nn::Rigger::load(dir)?),
+        None => armo_skeleton::Learned::shipped()?,
+    };
+    let mut method = method;
+    method.options.candidates = options.candidates;
+    method.options.sampler.steps = options.steps;
+    method.options.sampler.guidance = options.guidance;
+    let skinning = skinning_method(armo_pipeline::skinning_methods()[0], &Default::default())?;
+    let (mesh, _) = star_creature(triangles, 30, 6);
+    let out = std::env::temp_dir().join(format!("armo-bench-{}.glb", std::process::id()));
+    let stages = ["points", "shape encoder", "diffusion", "decoding", "skinning", "write GLB", "total"];
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
+    let mut joints = 0;
+    for run in 0..repeat.max(1) + 1 {
+        let start = Instant::now();
+        let (skeleton, t) = method.skeleton_timed(&mesh)?;
+        let skinned = Instant::now();
+        let skin = skinning.skin(&mesh, &skeleton)?;
+        let skin_time = skinned.elapsed();
+        joints = skeleton.len();
+        let model = armo_core::Model { mesh: mesh.clone(), rig: Some(armo_core::Rig { skeleton, skin }) };
+        let written = Instant::now();
+        armo_io::write_model(&model, &out)?;
+        let row = [
+            t.points,
+            t.network.shape,
+            t.network.diffusion,
+            t.network.decoding,
+            skin_time,
+            written.elapsed(),
+            start.elapsed(),
+        ];
+        if run > 0 {
+            for (column, d) in times.iter_mut().zip(row) {
+                column.push(d.as_secs_f64() * 1e3);
+            }
+        }
+    }
+    println!(
+        "armo rig ({} rigger, {} candidate(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
+         → {joints} joints, {} threads, median of {} runs:",
+        method.rigger().variant(),
+        options.candidates,
+        options.steps,
+        skinning.name(),
+        mesh.triangles.len(),
+        mesh.vertex_count(),
+        rayon::current_num_threads(),
+        repeat.max(1)
+    );
+    for (stage, column) in stages.iter().zip(&mut times) {
+        column.sort_by(f64::total_cmp);
+        println!("  {stage:>14}: {:8.1} ms", column[column.len() / 2]);
+    }
+    let _ = std::fs::remove_file(&out);
+    if let Some(peak) = peak_memory_bytes() {
+        println!("  peak memory: {:.0} MiB (process)", peak as f64 / 1048576.0);
+    }
+    if let Some(path) = train_config {
+        let run = armo_train::rig::RigRunConfig::load(path)?;
+        let r = armo_train::bench::denoiser(&run, 3);
+        println!(
+            "denoiser training ({}, {} parameters, batch {}, {} shards): {:.3} s/step, {:.1} examples/s; \
+             example generation (meshing, posing, points): {:.1} examples/s",
+            path.display(),
+            r.parameters,
+            r.batch_size,
+            run.train.parallel_shards,
+            r.step_seconds,
+            r.batch_size as f64 / r.step_seconds,
+            r.examples_per_second
+        );
+    }
+    Ok(())
 }
 
 fn synth(count: usize, seed: u64, style: &str, real: Option<&std::path::Path>) -> Result<()> {

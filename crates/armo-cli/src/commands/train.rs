@@ -4,10 +4,10 @@ use anyhow::Result;
 use armo_core::LabelledModel;
 use armo_nn::ORDERING;
 use armo_train::dataset::{RealSplit, load_real};
-use armo_train::rig::HeldOutShape;
+use armo_train::rig::{AnyRigRun, DirectTask, HeldOutShape};
 use armo_train::{
-    Progress, RigRunConfig, RigTask, RigTrainingSet, RunConfig, RunPlan, ShapeSet, TrainJob, TrainSummary,
-    TrainingSet, ValidationSet, held_out_real,
+    Progress, RigTask, RigTrainingSet, RunConfig, RunPlan, ShapeSet, TrainJob, TrainSummary, TrainingSet,
+    ValidationSet, held_out_real,
 };
 use indicatif::ProgressBar;
 
@@ -101,6 +101,9 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
 
 /// Train the learned rigger (paper §4.2, Fig. 3b): a point encoder and a latent denoiser that
 /// predict, from 1,024 surface points of a mesh, the latent a frozen ArAE decodes into its skeleton.
+/// A config whose model section has no diffusion (configs/rig-direct-*.json) trains the direct
+/// variant instead (the paper's "only GPT"): the point encoder's tokens go straight into the
+/// ArAE's decoder, which is fine-tuned with it by next-token cross-entropy.
 ///
 /// Each example is a mesh and its skeleton — generated (all 8 categories, the config's mix of
 /// smooth and low-poly styles) or real (categories in equal shares) — posed at random with the
@@ -136,30 +139,38 @@ struct RigArgs {
 }
 
 fn train_rig(args: RigArgs) -> Result<()> {
-    let run = RigRunConfig::load(&args.config)?;
+    let run = AnyRigRun::load(&args.config)?;
+    let (arae_path, data_config, points, train_config) = match &run {
+        AnyRigRun::Diffusion(r) => (&r.arae, &r.data, r.model.points, &r.train),
+        AnyRigRun::Direct(r) => (&r.arae, &r.data, r.model.points, &r.train),
+    };
     let (train, test) = real_models(args.data.as_deref())?;
-    let arae = RunConfig::load(&armo_train::RunDir::new(std::path::Path::new(&run.arae)).config())?;
-    let data = RigTrainingSet::new(run.data.clone(), run.model.points, arae.model.quantizer(), train);
-    let count = run.train.validation_skeletons;
+    let arae = RunConfig::load(&armo_train::RunDir::new(std::path::Path::new(arae_path)).config())?;
+    let data = RigTrainingSet::new(data_config.clone(), points, arae.model.quantizer(), train);
+    let count = train_config.validation_skeletons;
     let real: Vec<HeldOutShape> = test
         .iter()
         .enumerate()
-        .filter_map(|(i, m)| {
-            HeldOutShape::new(format!("{} rest", m.id), &m.model, run.model.points, i as u64)
-        })
-        .filter(|s| s.skeleton.skeleton.len() <= run.data.max_joints)
+        .filter_map(|(i, m)| HeldOutShape::new(format!("{} rest", m.id), &m.model, points, i as u64))
+        .filter(|s| s.skeleton.skeleton.len() <= data_config.max_joints)
         .take(count)
         .collect();
     let validation = vec![
         ShapeSet { name: "generated".into(), shapes: data.generated_validation(count) },
         ShapeSet { name: "real".into(), shapes: real },
     ];
-    let task = RigTask::new(&run, &data, &validation)?;
     let progress = Bar(ProgressBar::new(0));
     let plan = RunPlan { out: &args.out, resume: args.resume, stop_after: args.stop_after };
-    let summary = armo_train::train_task(&task, plan, &progress)?;
+    let (summary, unit) = match &run {
+        AnyRigRun::Diffusion(r) => {
+            (armo_train::train_task(&RigTask::new(r, &data, &validation)?, plan, &progress)?, "examples")
+        }
+        AnyRigRun::Direct(r) => {
+            (armo_train::train_task(&DirectTask::new(r, &data, &validation)?, plan, &progress)?, "tokens")
+        }
+    };
     progress.0.finish_and_clear();
-    report(&args.out, &summary, run.train.steps, "examples");
+    report(&args.out, &summary, train_config.steps, unit);
     Ok(())
 }
 
