@@ -168,6 +168,12 @@ pub struct DirectConfig {
     /// Self-attention layers over the shape tokens (as many tokens as the ArAE's latent has).
     pub point_layers: usize,
     pub mlp_ratio: usize,
+    /// Weight of an auxiliary loss: the squared distance (per latent coordinate, normalised by the
+    /// latent statistics) between the predicted prefix and the frozen ArAE's latent of the true
+    /// skeleton, added to the per-token cross-entropy. It gives the new encoder a dense target from
+    /// the first step. 0 = cross-entropy alone.
+    #[serde(default)]
+    pub latent_loss: f32,
 }
 
 impl DirectConfig {

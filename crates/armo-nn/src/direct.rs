@@ -9,6 +9,7 @@ use burn::tensor::{Device, Tensor};
 use crate::ArAe;
 use crate::batch::Batch;
 use crate::config::{ArAeConfig, DirectConfig};
+use crate::diffusion::LatentStats;
 use crate::nn::draw_parameters;
 use crate::points::PointEncoder;
 
@@ -43,8 +44,24 @@ impl DirectRigger {
         self.to_latent.forward(self.shape.forward(points))
     }
 
-    /// Next-token cross-entropy of the skeletons of `batch` given their shapes' points.
-    pub fn loss_sum(&self, points: Tensor<3>, batch: &Batch) -> Tensor<1> {
-        self.arae.decoding_loss_sum(self.latent(points), batch)
+    /// Next-token cross-entropy of the skeletons of `batch` given their shapes' points, summed
+    /// over the targets; with `target` (normalised latents of the true skeletons, `stats` and a
+    /// weight), plus weight × the mean squared distance of the normalised prefix to them, per
+    /// target token.
+    pub fn loss_sum(
+        &self,
+        points: Tensor<3>,
+        batch: &Batch,
+        target: Option<(Tensor<3>, &LatentStats, f32)>,
+    ) -> Tensor<1> {
+        let latent = self.latent(points);
+        let tokens = self.arae.decoding_loss_sum(latent.clone(), batch);
+        match target {
+            Some((target, stats, weight)) if weight > 0.0 => {
+                let distance = (stats.normalize(latent) - target).powi_scalar(2).mean();
+                tokens + distance * (weight as f64 * batch.target_count as f64)
+            }
+            _ => tokens,
+        }
     }
 }

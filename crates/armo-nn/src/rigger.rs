@@ -217,15 +217,13 @@ impl Rigger {
                 let latent = Tensor::<3>::from_data(latent.into_data(), &device);
                 let encoded = Instant::now();
                 let mut out = decode(&direct.arae, latent.clone(), vocab, &options.decode);
-                for c in 1..k {
-                    let sampling = Sampling {
-                        temperature: 0.7,
-                        top_k: 0,
-                        top_p: 0.95,
-                        seed: options.sampler.seed + c as u64,
-                    };
+                if k > 1 {
+                    // The other candidates are sampled, in one batch (each row draws from its
+                    // own generator).
+                    let sampling =
+                        Sampling { temperature: 0.7, top_k: 0, top_p: 0.95, seed: options.sampler.seed };
                     let decode_options = DecodeOptions { sampling, ..options.decode };
-                    out.extend(decode(&direct.arae, latent.clone(), vocab, &decode_options));
+                    out.extend(decode(&direct.arae, latent.repeat_dim(0, k - 1), vocab, &decode_options));
                 }
                 let timing = NetworkTiming {
                     shape: encoded - start,

@@ -40,7 +40,7 @@ impl Default for SkeletonOptions {
         Self {
             model: None,
             seed: 0,
-            candidates: 1,
+            candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
             steps: sampler.steps,
             guidance: sampler.guidance,
             min_joints: 1,

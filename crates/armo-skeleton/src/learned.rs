@@ -12,6 +12,11 @@ use armo_tokens::{Strictness, detokenize};
 
 use crate::{RigError, SkeletonMethod};
 
+/// Skeletons sampled per mesh by default; the best fit is kept. Measured with the shipped model:
+/// 1 → 8 candidates raise IoU 29.1 → 35.3 and lower CD-J2J 7.95 → 5.67 on 512 held-out
+/// generated models (docs/RESULTS.md), for about 0.3 s more per mesh.
+pub const DEFAULT_CANDIDATES: usize = 8;
+
 /// A loaded rigger and how it samples.
 pub struct Learned {
     rigger: Rigger,
@@ -24,7 +29,7 @@ impl Learned {
     pub fn new(rigger: Rigger) -> Self {
         let options = RigOptions {
             sampler: armo_nn::SamplerOptions::default(),
-            candidates: 1,
+            candidates: DEFAULT_CANDIDATES,
             decode: armo_nn::DecodeOptions::greedy(rigger.arae_config.max_joints.min(64)),
         };
         Self { rigger, options, point_seed: 0 }
@@ -50,7 +55,7 @@ impl Learned {
     /// transform back to the mesh's space, and the time of each stage.
     pub fn candidates(&self, mesh: &Mesh) -> Result<Candidates, RigError> {
         let start = Instant::now();
-        if mesh.positions.is_empty() || mesh.triangles.is_empty() {
+        if mesh.positions.is_empty() {
             return Err(RigError::EmptyMesh);
         }
         let space = Normalization::model_space(mesh);
@@ -60,7 +65,7 @@ impl Learned {
             normals: None,
         };
         let cloud =
-            PointCloud::sample(&local, self.rigger.points, self.point_seed).ok_or(RigError::NoVolume)?;
+            PointCloud::sample(&local, self.rigger.points, self.point_seed).ok_or(RigError::NoSurface)?;
         let sampled = start.elapsed();
         let config = &self.rigger.arae_config;
         let (tokens, network) = self.rigger.skeleton_tokens_timed(&cloud, &self.options);

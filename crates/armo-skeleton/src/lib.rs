@@ -19,6 +19,8 @@ pub enum RigError {
     NoVolume,
     #[error("the mesh is empty")]
     EmptyMesh,
+    #[error("the mesh has no triangle with an area, so there is no surface to read points from")]
+    NoSurface,
     #[error("the learned rigger decoded no valid skeleton")]
     Decode,
 }

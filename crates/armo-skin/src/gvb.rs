@@ -23,7 +23,7 @@ use crate::{Segment, SkinningError, SkinningMethod, check, owned_segments};
 
 #[derive(Clone, Debug)]
 pub struct GeodesicVoxelBinding {
-    /// Voxels along the longest side (Maya's default 256).
+    /// Voxels along the longest side (Maya's default is 256; armo's 128, see [`Default`]).
     pub resolution: usize,
     /// Falloff α (Maya's default 0.2).
     pub falloff: f32,
@@ -42,7 +42,10 @@ const DISTANCE_UNITS: f32 = 100.0;
 impl Default for GeodesicVoxelBinding {
     fn default() -> Self {
         // prune 0.15, measured: influence precision 41.4% → 48.8%, deformation 5.83% → 5.60%.
-        Self { resolution: 256, falloff: 0.2, max_influences: 4, prune: 0.15 }
+        // 128 voxels, measured on the shared models (GT skeletons): L1 0.993 vs 0.981 at 256,
+        // deformation 5.38% vs 5.28%, in 51 s instead of 2,027 s; rigging the 20k-triangle
+        // benchmark creature takes ~0.1 s instead of ~1.5 s.
+        Self { resolution: 128, falloff: 0.2, max_influences: 4, prune: 0.15 }
     }
 }
 

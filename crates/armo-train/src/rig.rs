@@ -481,6 +481,8 @@ impl<'a> DirectTask<'a> {
 pub struct DirectShard {
     points: Tensor<3>,
     tokens: Batch,
+    /// Normalised latents of the true skeletons (with `model.latent_loss` > 0).
+    latents: Option<Tensor<3>>,
 }
 
 impl Task for DirectTask<'_> {
@@ -497,7 +499,14 @@ impl Task for DirectTask<'_> {
     fn unit(&self) -> &'static str {
         "tokens"
     }
+    /// A fresh point encoder before the ArAE's trained decoder; or, with `train.init_from`, the
+    /// whole rigger of that run (fine-tuning).
     fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<DirectRigger, TrainError> {
+        if let Some(from) = &self.run.train.init_from {
+            let weights = RunDir::new(Path::new(from)).latest_weights()?;
+            progress.message(&format!("starting from the weights of {}", weights.display()));
+            return self.load_model(&weights, device);
+        }
         let arae = armo_nn::load_weights(&self.frozen.config, &self.frozen.weights, device)?;
         progress.message(&format!("decoder from {}", self.frozen.weights.display()));
         Ok(DirectRigger::new(&self.run.model, &self.frozen.config, arae, device))
@@ -522,9 +531,14 @@ impl Task for DirectTask<'_> {
             .map(|chunk| {
                 let clouds: Vec<&PointCloud> = chunk.iter().map(|e| &e.cloud).collect();
                 let skeletons: Vec<Example> = chunk.iter().map(|e| e.skeleton.clone()).collect();
+                let latents = (self.run.model.latent_loss > 0.0).then(|| {
+                    let target = self.frozen.stats.normalize(self.frozen.latents(chunk));
+                    Tensor::from_data(target.into_data(), device)
+                });
                 DirectShard {
                     points: point_batch(&clouds, self.run.model.point_bands, device),
                     tokens: Batch::new(&skeletons, config.vocab(), config.frequency_bands, device),
+                    latents,
                 }
             })
             .collect()
@@ -533,7 +547,8 @@ impl Task for DirectTask<'_> {
         shard.tokens.target_count
     }
     fn loss_sum(&self, model: &DirectRigger, shard: &DirectShard) -> Tensor<1> {
-        model.loss_sum(shard.points.clone(), &shard.tokens)
+        let target = shard.latents.clone().map(|t| (t, &self.frozen.stats, self.run.model.latent_loss));
+        model.loss_sum(shard.points.clone(), &shard.tokens, target)
     }
     fn validate(&self, model: &DirectRigger) -> Vec<ValidationScore> {
         self.frozen.validate(self.validation, |shapes| {

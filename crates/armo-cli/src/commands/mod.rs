@@ -63,7 +63,7 @@ pub fn progress(len: usize, what: &str) -> ProgressBar {
 /// GVB's options, shared by the commands that skin.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct GvbArgs {
-    /// GVB voxel resolution (voxels along the longest side; Maya's default 256).
+    /// GVB voxel resolution (voxels along the longest side; default 128, Maya's 256).
     #[arg(long)]
     resolution: Option<usize>,
     /// GVB falloff α in [0, 1] (Maya's default 0.2): higher makes weights fall off faster.
@@ -84,9 +84,9 @@ pub struct LearnedArgs {
     /// Seed of the surface points and the diffusion noise: the same seed gives the same rig.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Skeletons sampled per mesh; the one that fits the mesh best (surface covered by bones,
-    /// no joint outside) is kept.
-    #[arg(long, default_value_t = 1)]
+    /// Skeletons decoded per mesh (the first greedily, the others sampled); the one that fits
+    /// the mesh best (surface covered by bones, no joint outside) is kept. 1 is fastest.
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CANDIDATES)]
     candidates: usize,
     /// DDIM denoising steps (more: slower, sometimes finer).
     #[arg(long, default_value_t = armo_nn::SamplerOptions::default().steps)]
