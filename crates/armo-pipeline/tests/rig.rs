@@ -37,7 +37,8 @@ fn the_geometric_baseline_rigs_the_example_dino() {
 
 #[test]
 fn the_shipped_model_rigs_the_example_dino() {
-    rigs_the_example_dino("learned", 0.05);
+    // Decoded joints are moved into the mesh's box (up to rounding).
+    rigs_the_example_dino("learned", 1e-5);
 }
 
 #[test]

@@ -74,7 +74,7 @@ impl Learned {
             .filter_map(|tokens| {
                 detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair).ok()
             })
-            .map(|d| d.skeleton)
+            .map(|d| inside_box(d.skeleton, &local))
             .filter(|s| !s.is_empty() && s.validate().is_ok())
             .collect();
         Ok(Candidates { skeletons, cloud, space, timing: LearnedTiming { points: sampled, network } })
@@ -120,6 +120,15 @@ impl SkeletonMethod for Learned {
     fn skeleton(&self, mesh: &Mesh) -> Result<Skeleton, RigError> {
         self.skeleton_timed(mesh).map(|(skeleton, _)| skeleton)
     }
+}
+
+/// `skeleton` with every joint moved into `mesh`'s bounding box: model space is the cube around
+/// the box, so a decoded joint can fall beside a flat mesh, where no joint of a rig belongs.
+fn inside_box(mut skeleton: Skeleton, mesh: &Mesh) -> Skeleton {
+    if let Some((lo, hi)) = mesh.bounds() {
+        skeleton.positions.iter_mut().for_each(|p| *p = p.clamp(lo, hi));
+    }
+    skeleton
 }
 
 /// How badly a skeleton (model space) fits a shape, without ground truth; lower is better. The

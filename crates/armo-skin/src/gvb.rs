@@ -119,25 +119,27 @@ impl GeodesicVoxelBinding {
     }
 }
 
-/// The solid voxel nearest `p`: its own voxel when solid, else found from the mesh point nearest
-/// `p` (the solid shell lies on the surface), so a point far outside costs one BVH query and a
-/// short shell search rather than a search of the whole grid.
+/// The solid voxel nearest `p`: searched in shells around its own voxel when one lies within a
+/// few voxels (the usual case: vertices and bones in or on the mesh), else around the voxel of
+/// the mesh point nearest `p` (the solid shell lies on the surface), so a bone far outside the
+/// mesh costs one BVH query and a short search rather than a search of the whole grid.
 fn solid_near(grid: &VoxelGrid, surface: Option<&SurfaceQuery>, p: Vec3) -> Option<usize> {
+    const NEAR: usize = 4;
     let own = grid.voxel_of(p);
-    if grid.is_solid(grid.index(own)) {
-        return Some(grid.index(own));
+    if let Some(cell) = nearest_solid(grid, own, NEAR) {
+        return Some(cell);
     }
     let start = surface.map_or(own, |s| grid.voxel_of(s.closest_point(p)));
-    nearest_solid(grid, start)
+    nearest_solid(grid, start, usize::MAX)
 }
 
-/// The nearest solid voxel to `c` (searching cubic shells outwards).
-fn nearest_solid(grid: &VoxelGrid, c: [usize; 3]) -> Option<usize> {
+/// The nearest solid voxel to `c` within `max_r` voxels (searching cubic shells outwards).
+fn nearest_solid(grid: &VoxelGrid, c: [usize; 3], max_r: usize) -> Option<usize> {
     if grid.is_solid(grid.index(c)) {
         return Some(grid.index(c));
     }
     let target = grid.center(c);
-    let max_r = grid.dims.iter().copied().max().unwrap_or(0) as isize;
+    let max_r = grid.dims.iter().copied().max().unwrap_or(0).min(max_r) as isize;
     for r in 1..=max_r {
         let mut best: Option<(f32, usize)> = None;
         for dz in -r..=r {
