@@ -77,13 +77,8 @@ fn every_command_has_help() {
     }
 }
 
-#[test]
-fn train_resume_and_evaluate_a_tiny_arae() {
-    let dir = tempfile::tempdir().unwrap();
-    let config = dir.path().join("tiny.json");
-    std::fs::write(
-        &config,
-        r#"{
+/// An ArAE run of 6 steps that trains in seconds.
+const TINY_ARAE: &str = r#"{
   "model": { "bins": 256, "max_joints": 24, "d_model": 32, "heads": 2, "encoder_layers": 1,
              "decoder_layers": 1, "latent_tokens": 4, "latent_channels": 8, "frequency_bands": 4,
              "mlp_ratio": 2 },
@@ -92,9 +87,13 @@ fn train_resume_and_evaluate_a_tiny_arae() {
              "min_learning_rate": 0.0001, "weight_decay": 0.01, "beta1": 0.9, "beta2": 0.99,
              "clip_norm": 1.0, "log_every": 1, "validate_every": 3, "checkpoint_every": 2,
              "validation_skeletons": 4, "parallel_shards": 2 }
-}"#,
-    )
-    .unwrap();
+}"#;
+
+#[test]
+fn train_resume_and_evaluate_a_tiny_arae() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("tiny.json");
+    std::fs::write(&config, TINY_ARAE).unwrap();
     let run = dir.path().join("run");
     let (config, run) = (config.to_str().unwrap(), run.to_str().unwrap());
     let first = armo(&["train", "arae", "--config", config, "--out", run, "--stop-after", "3"]);
@@ -198,20 +197,7 @@ fn errors_say_each_thing_once_and_limits_can_be_raised() {
 /// A tiny ArAE run (6 steps) in `dir`, for the rigger tests.
 fn tiny_arae(dir: &Path) -> PathBuf {
     let config = dir.join("arae.json");
-    std::fs::write(
-        &config,
-        r#"{
-  "model": { "bins": 256, "max_joints": 24, "d_model": 32, "heads": 2, "encoder_layers": 1,
-             "decoder_layers": 1, "latent_tokens": 4, "latent_channels": 8, "frequency_bands": 4,
-             "mlp_ratio": 2 },
-  "data": { "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24 },
-  "train": { "seed": 1, "steps": 6, "batch_size": 4, "learning_rate": 0.003, "warmup_steps": 2,
-             "min_learning_rate": 0.0001, "weight_decay": 0.01, "beta1": 0.9, "beta2": 0.99,
-             "clip_norm": 1.0, "log_every": 1, "validate_every": 100, "checkpoint_every": 6,
-             "validation_skeletons": 0, "parallel_shards": 1 }
-}"#,
-    )
-    .unwrap();
+    std::fs::write(&config, TINY_ARAE).unwrap();
     let run = dir.join("arae");
     let out = armo(&["train", "arae", "--config", config.to_str().unwrap(), "--out", run.to_str().unwrap()]);
     assert!(out.status.success(), "{}", text(&out.stderr));

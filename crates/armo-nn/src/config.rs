@@ -57,12 +57,7 @@ impl ArAeConfig {
     }
 
     pub fn validate(&self) -> Result<(), String> {
-        if self.d_model == 0 || self.heads == 0 || !self.d_model.is_multiple_of(self.heads) {
-            return Err(format!(
-                "d_model {} must be a positive multiple of heads {}",
-                self.d_model, self.heads
-            ));
-        }
+        check_width(self.d_model, self.heads)?;
         if self.latent_tokens == 0 || self.latent_channels == 0 {
             return Err("latent_tokens and latent_channels must be positive".into());
         }
@@ -125,12 +120,7 @@ impl DenoiserConfig {
     }
 
     pub fn validate(&self) -> Result<(), String> {
-        if self.d_model == 0 || self.heads == 0 || !self.d_model.is_multiple_of(self.heads) {
-            return Err(format!(
-                "d_model {} must be a positive multiple of heads {}",
-                self.d_model, self.heads
-            ));
-        }
+        check_width(self.d_model, self.heads)?;
         if self.points == 0 || self.point_tokens == 0 || self.layers == 0 || self.mlp_ratio == 0 {
             return Err("points, point_tokens, layers and mlp_ratio must be positive".into());
         }
@@ -178,15 +168,18 @@ pub struct DirectConfig {
 
 impl DirectConfig {
     pub fn validate(&self) -> Result<(), String> {
-        if self.d_model == 0 || self.heads == 0 || !self.d_model.is_multiple_of(self.heads) {
-            return Err(format!(
-                "d_model {} must be a positive multiple of heads {}",
-                self.d_model, self.heads
-            ));
-        }
+        check_width(self.d_model, self.heads)?;
         if self.points == 0 || self.mlp_ratio == 0 {
             return Err("points and mlp_ratio must be positive".into());
         }
         Ok(())
     }
+}
+
+/// Every attention layer splits its width evenly over its heads.
+fn check_width(d_model: usize, heads: usize) -> Result<(), String> {
+    if d_model == 0 || heads == 0 || !d_model.is_multiple_of(heads) {
+        return Err(format!("d_model {d_model} must be a positive multiple of heads {heads}"));
+    }
+    Ok(())
 }

@@ -43,7 +43,7 @@ impl Default for GeodesicVoxelBinding {
     fn default() -> Self {
         // prune 0.15, measured: influence precision 41.4% → 48.8%, deformation 5.83% → 5.60%.
         // 128 voxels, measured on the shared models (GT skeletons): L1 0.993 vs 0.981 at 256,
-        // deformation 5.38% vs 5.28%, in 51 s instead of 2,027 s; rigging the 20k-triangle
+        // deformation 5.38% vs 5.28%, in ~50 s instead of 2,027 s; rigging the 20k-triangle
         // benchmark creature takes ~0.1 s instead of ~1.5 s.
         Self { resolution: 128, falloff: 0.2, max_influences: 4, prune: 0.15 }
     }

@@ -28,7 +28,7 @@ use crate::TrainError;
 use crate::config::TrainConfig;
 use crate::run_dir::{RunDir, load_run, write_file};
 use crate::train::{Progress, Task};
-use crate::training_set::{HELD_OUT_SEED, HeldOut, posed_in_model_space};
+use crate::training_set::{HELD_OUT_SEED, HeldOut, by_category, posed_in_model_space};
 use crate::validation::{ValidationScore, score, summarize};
 
 /// Where the rigger's examples come from and how they are augmented.
@@ -120,24 +120,13 @@ impl RigTrainingSet {
         quantizer: armo_tokens::Quantizer,
         real: Vec<LabelledModel>,
     ) -> Self {
-        let mut groups: Vec<Vec<LabelledModel>> = Vec::new();
-        let mut names: Vec<String> = Vec::new();
-        for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
-            match names.iter().position(|n| *n == model.category) {
-                Some(i) => groups[i].push(model),
-                None => {
-                    names.push(model.category.clone());
-                    groups.push(vec![model]);
-                }
-            }
-        }
         let synth = SynthConfig {
             max_joints: config.max_joints,
             style: Style::Mix,
             lowpoly_share: config.lowpoly_share,
             resolution: config.synth_resolution,
         };
-        Self { config, synth, points, quantizer, real: groups }
+        Self { config, synth, points, quantizer, real: by_category(real) }
     }
 
     pub fn real_models(&self) -> usize {

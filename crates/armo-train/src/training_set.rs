@@ -34,19 +34,8 @@ impl TrainingSet {
         ordering: Ordering,
         real: Vec<LabelledModel>,
     ) -> Self {
-        let mut groups: Vec<Vec<LabelledModel>> = Vec::new();
-        let mut names: Vec<String> = Vec::new();
-        for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
-            match names.iter().position(|n| *n == model.category) {
-                Some(i) => groups[i].push(model),
-                None => {
-                    names.push(model.category.clone());
-                    groups.push(vec![model]);
-                }
-            }
-        }
         let synth = SynthConfig { max_joints: config.max_joints, ..SynthConfig::default() };
-        Self { config, synth, ordering, quantizer, real: groups }
+        Self { config, synth, ordering, quantizer, real: by_category(real) }
     }
 
     pub fn real_models(&self) -> usize {
@@ -134,6 +123,23 @@ impl TrainingSet {
             })
             .collect()
     }
+}
+
+/// The rigged models of `real` grouped by category (each group non-empty), for class-balanced
+/// draws: a category first, then a model of it.
+pub fn by_category(real: Vec<LabelledModel>) -> Vec<Vec<LabelledModel>> {
+    let mut groups: Vec<Vec<LabelledModel>> = Vec::new();
+    let mut names: Vec<String> = Vec::new();
+    for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
+        match names.iter().position(|n| *n == model.category) {
+            Some(i) => groups[i].push(model),
+            None => {
+                names.push(model.category.clone());
+                groups.push(vec![model]);
+            }
+        }
+    }
+    groups
 }
 
 /// A held-out skeleton in model space, and what it is (a model id and pose, a generator seed).

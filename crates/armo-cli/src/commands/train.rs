@@ -43,12 +43,19 @@ enum Model {
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 struct ArAeArgs {
-    /// Run config (JSON: model, data and train sections; see configs/).
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+/// What every `armo train` command takes.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Run config (JSON; see configs/: arae-*.json for the ArAE, rig-*.json for the rigger).
     #[arg(long)]
     config: PathBuf,
     /// Real rigged models: a folder with manifest.csv (its split column, or a 20:1 split per
     /// category when it has none), or a Parquet shard / folder of shards from `armo synth
-    /// --format parquet` (all used for training). Without it, generated skeletons only.
+    /// --format parquet` (all used for training). Without it, generated data only.
     #[arg(long)]
     data: Option<PathBuf>,
     /// Run folder (created; must not hold a run unless --resume).
@@ -69,7 +76,7 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
-fn train_arae(args: ArAeArgs) -> Result<()> {
+fn train_arae(ArAeArgs { run: args }: ArAeArgs) -> Result<()> {
     let run = RunConfig::load(&args.config)?;
     let (train, test) = real_models(args.data.as_deref())?;
     let real_validation = held_out_real(&test, 0, run.data.pose_max_degrees, run.model.max_joints);
@@ -121,24 +128,11 @@ fn train_arae(args: ArAeArgs) -> Result<()> {
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 struct RigArgs {
-    /// Run config (JSON: model, arae, data and train sections; see configs/rig-*.json).
-    #[arg(long)]
-    config: PathBuf,
-    /// Real rigged models, as for `armo train arae`. Without it, generated shapes only.
-    #[arg(long)]
-    data: Option<PathBuf>,
-    /// Run folder (created; must not hold a run unless --resume).
-    #[arg(long)]
-    out: PathBuf,
-    /// Continue the run in --out from its checkpoint.
-    #[arg(long)]
-    resume: bool,
-    /// Stop (with a checkpoint) after this step, to split a long run across sessions.
-    #[arg(long)]
-    stop_after: Option<u64>,
+    #[command(flatten)]
+    run: RunArgs,
 }
 
-fn train_rig(args: RigArgs) -> Result<()> {
+fn train_rig(RigArgs { run: args }: RigArgs) -> Result<()> {
     let run = AnyRigRun::load(&args.config)?;
     let (arae_path, data_config, points, train_config) = match &run {
         AnyRigRun::Diffusion(r) => (&r.arae, &r.data, r.model.points, &r.train),
