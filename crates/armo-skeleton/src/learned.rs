@@ -13,8 +13,8 @@ use armo_tokens::{Strictness, detokenize};
 use crate::{RigError, SkeletonMethod};
 
 /// Skeletons sampled per mesh by default; the best fit is kept. Measured with the shipped model:
-/// 1 → 8 candidates raise IoU 29.1 → 35.3 and lower CD-J2J 7.95 → 5.67 on 512 held-out
-/// generated models (docs/RESULTS.md), for about 0.3 s more per mesh.
+/// 1 → 8 candidates raise IoU 33.1 → 37.8 and lower CD-J2J 6.87 → 5.34 on 512 held-out
+/// generated models (docs/RESULTS.md), for about 0.5 s more per 20k-triangle mesh.
 pub const DEFAULT_CANDIDATES: usize = 8;
 
 /// A loaded rigger and how it samples.
