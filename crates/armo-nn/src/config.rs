@@ -67,7 +67,15 @@ impl ArAeConfig {
         if self.bins < 2 || self.mlp_ratio == 0 || self.decoder_layers == 0 {
             return Err("bins ≥ 2, mlp_ratio ≥ 1 and decoder_layers ≥ 1 are required".into());
         }
-        Ok(())
+        check_counts(&[
+            ("bins", self.bins as usize, 4096),
+            ("encoder_layers", self.encoder_layers, 64),
+            ("decoder_layers", self.decoder_layers, 64),
+            ("latent_tokens", self.latent_tokens, 1024),
+            ("latent_channels", self.latent_channels, 4096),
+            ("frequency_bands", self.frequency_bands, 16),
+            ("mlp_ratio", self.mlp_ratio, 16),
+        ])
     }
 }
 
@@ -130,7 +138,17 @@ impl DenoiserConfig {
         if !(0.0..1.0).contains(&self.condition_dropout) {
             return Err("condition_dropout must be in [0, 1)".into());
         }
-        Ok(())
+        check_counts(&[
+            ("points", self.points, 1 << 16),
+            ("point_bands", self.point_bands, 16),
+            ("point_tokens", self.point_tokens, 1024),
+            ("point_layers", self.point_layers, 64),
+            ("layers", self.layers, 64),
+            ("mlp_ratio", self.mlp_ratio, 16),
+            ("latent_tokens", self.latent_tokens, 1024),
+            ("latent_channels", self.latent_channels, 4096),
+            ("timesteps", self.timesteps, 100_000),
+        ])
     }
 
     /// Whether latents of `arae` are what this denoiser predicts.
@@ -172,14 +190,34 @@ impl DirectConfig {
         if self.points == 0 || self.mlp_ratio == 0 {
             return Err("points and mlp_ratio must be positive".into());
         }
-        Ok(())
+        if !self.latent_loss.is_finite() || self.latent_loss < 0.0 {
+            return Err("latent_loss must be a finite weight ≥ 0".into());
+        }
+        check_counts(&[
+            ("points", self.points, 1 << 16),
+            ("point_bands", self.point_bands, 16),
+            ("point_layers", self.point_layers, 64),
+            ("mlp_ratio", self.mlp_ratio, 16),
+        ])
     }
 }
 
-/// Every attention layer splits its width evenly over its heads.
+/// Every attention layer splits its width evenly over its heads; a width past 4,096 is no
+/// network armo trains, and would only make a hostile config allocate without end.
 fn check_width(d_model: usize, heads: usize) -> Result<(), String> {
-    if d_model == 0 || heads == 0 || !d_model.is_multiple_of(heads) {
-        return Err(format!("d_model {d_model} must be a positive multiple of heads {heads}"));
+    if d_model == 0 || heads == 0 || !d_model.is_multiple_of(heads) || d_model > 4096 {
+        return Err(format!("d_model {d_model} must be a positive multiple of heads {heads}, at most 4096"));
+    }
+    Ok(())
+}
+
+/// Counts a config may hold (points, tokens, layers…): below `max`, so a config file cannot ask
+/// for an allocation no machine has.
+fn check_counts(counts: &[(&str, usize, usize)]) -> Result<(), String> {
+    for &(name, value, max) in counts {
+        if value > max {
+            return Err(format!("{name} {value} is more than {max}"));
+        }
     }
     Ok(())
 }

@@ -37,27 +37,42 @@ pub const ARAE_WEIGHTS: &str = "arae.safetensors";
 pub const WEIGHTS: &str = "model.safetensors";
 
 impl ModelFiles {
-    /// Reads a model folder; its newest denoiser weights are the final ones, else the
-    /// checkpoint's.
+    /// Reads a model folder; its newest weights are the final ones, else the checkpoint's. Each
+    /// file must be a regular file of at most [`MAX_MODEL_FILE`] bytes (checked before reading).
     pub fn read(dir: &Path) -> Result<Self, NetworkError> {
+        let bytes = |name: &Path| -> Result<Vec<u8>, NetworkError> {
+            let refuse =
+                |why: &str| NetworkError::io(name, std::io::Error::new(std::io::ErrorKind::InvalidData, why));
+            let meta = std::fs::metadata(name).map_err(|e| NetworkError::io(name, e))?;
+            if !meta.is_file() {
+                return Err(refuse("not a regular file"));
+            }
+            if meta.len() > MAX_MODEL_FILE {
+                return Err(refuse("larger than any model file armo writes (512 MiB)"));
+            }
+            std::fs::read(name).map_err(|e| NetworkError::io(name, e))
+        };
         let text = |name: &str| {
             let path = dir.join(name);
-            std::fs::read_to_string(&path).map_err(|e| NetworkError::io(&path, e))
+            String::from_utf8(bytes(&path)?)
+                .map_err(|_| NetworkError::Weights(format!("{}: not UTF-8", path.display())))
         };
         let weights = [dir.join(WEIGHTS), dir.join("checkpoint").join(WEIGHTS)]
             .into_iter()
             .find(|p| p.is_file())
             .unwrap_or_else(|| dir.join(WEIGHTS));
-        let arae = dir.join(ARAE_WEIGHTS);
         Ok(Self {
             config: text(CONFIG)?,
             latent_stats: text(LATENT_STATS)?,
             arae_config: text(ARAE_CONFIG)?,
-            arae_weights: std::fs::read(&arae).map_err(|e| NetworkError::io(&arae, e))?,
-            weights: std::fs::read(&weights).map_err(|e| NetworkError::io(&weights, e))?,
+            arae_weights: bytes(&dir.join(ARAE_WEIGHTS))?,
+            weights: bytes(&weights)?,
         })
     }
 }
+
+/// The largest model file [`ModelFiles::read`] reads (armo's are a few MiB).
+pub const MAX_MODEL_FILE: u64 = 512 << 20;
 
 /// How the rigger turns one shape into skeletons.
 #[derive(Clone, Copy, Debug, PartialEq)]

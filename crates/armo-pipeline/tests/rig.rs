@@ -91,3 +91,19 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         assert!(skeleton_method("learned", &bad).is_err(), "{bad:?}");
     }
 }
+
+#[test]
+fn a_model_folder_that_asks_for_too_much_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/default");
+    for file in ["latent_stats.json", "arae.json", "arae.safetensors", "model.safetensors"] {
+        std::fs::copy(shipped.join(file), dir.path().join(file)).unwrap();
+    }
+    let config = std::fs::read_to_string(shipped.join("config.json")).unwrap();
+    let huge = config.replacen("\"points\": 1024", "\"points\": 100000000", 1);
+    assert_ne!(huge, config);
+    std::fs::write(dir.path().join("config.json"), huge).unwrap();
+    let options = SkeletonOptions { model: Some(dir.path().to_path_buf()), ..SkeletonOptions::default() };
+    let err = format!("{:#}", skeleton_method("learned", &options).err().unwrap());
+    assert!(err.contains("points 100000000 is more than"), "{err}");
+}
