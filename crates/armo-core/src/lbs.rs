@@ -5,7 +5,7 @@
 use glam::{Affine3A, Quat, Vec3};
 use rand::RngExt;
 
-use crate::{Skeleton, Skin};
+use crate::{Rig, Skeleton, Skin};
 
 /// World transforms of every joint when joint `j` is rotated by `rotations[j]` about its own
 /// rest position, composed down the hierarchy: `G_j = G_parent · T(p_j) · R_j · T(-p_j)`.
@@ -62,6 +62,19 @@ pub fn random_rotations(rng: &mut impl rand::Rng, joints: usize, limit: f32) -> 
             Quat::from_scaled_axis(v)
         })
         .collect()
+}
+
+/// `rig` in a random pose ([`random_rotations`] with `limit`): its skeleton posed and `positions`
+/// (the rest mesh's vertices) deformed by its weights, as pose augmentation and posed evaluation
+/// see a model.
+pub fn random_pose(
+    rig: &Rig,
+    positions: &[Vec3],
+    rng: &mut impl rand::Rng,
+    limit: f32,
+) -> (Skeleton, Vec<Vec3>) {
+    let transforms = pose_transforms(&rig.skeleton, &random_rotations(rng, rig.skeleton.len(), limit));
+    (posed_skeleton(&rig.skeleton, &transforms), deform(positions, &rig.skin, &transforms))
 }
 
 #[cfg(test)]

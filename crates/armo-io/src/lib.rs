@@ -147,6 +147,17 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
     limits::read_regular_file(path, Limits::current().max_file_bytes)
 }
 
+/// As [`read_bytes`], and never more than `max_bytes` (a cap of the caller's own, for files
+/// that are never large, such as a model's weights).
+pub fn read_bytes_at_most(path: &Path, max_bytes: u64) -> Result<Vec<u8>, IoError> {
+    let limit = Limits::current().max_file_bytes;
+    if max_bytes < limit {
+        limits::read_capped(path, max_bytes, "")
+    } else {
+        limits::read_regular_file(path, limit)
+    }
+}
+
 /// Every file reading `path` may read (see [`Format::inputs`]).
 pub fn input_paths(path: &Path) -> Vec<PathBuf> {
     format_for(path).map_or_else(|_| vec![path.to_owned()], |f| f.inputs(path))

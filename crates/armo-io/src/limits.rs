@@ -63,19 +63,22 @@ impl Default for Limits {
 
 static CURRENT: RwLock<Limits> = RwLock::new(Limits::DEFAULT);
 
-/// Reads a regular file of at most `max_bytes` (a device, a pipe or a folder is refused, and a
-/// file that grows while it is read is cut at the limit and refused).
+/// Reads a regular file of at most `max_bytes`, the user's `--max-file-mb` (a device, a pipe or
+/// a folder is refused, and a file that grows while it is read is cut at the limit and refused).
 pub(crate) fn read_regular_file(path: &Path, max_bytes: u64) -> Result<Vec<u8>, IoError> {
+    read_capped(path, max_bytes, " (raise it with --max-file-mb)")
+}
+
+/// [`read_regular_file`] with a cap of the caller's own; `hint` follows the message of a file
+/// over it.
+pub(crate) fn read_capped(path: &Path, max_bytes: u64, hint: &str) -> Result<Vec<u8>, IoError> {
     let refuse = |what: String| IoError::io(path, std::io::Error::other(what));
     let meta = std::fs::metadata(path).map_err(|e| IoError::io(path, e))?;
     if !meta.is_file() {
         return Err(refuse("not a regular file".into()));
     }
     if meta.len() > max_bytes {
-        return Err(refuse(format!(
-            "{} bytes, more than the limit of {max_bytes} (raise it with --max-file-mb)",
-            meta.len()
-        )));
+        return Err(refuse(format!("{} bytes, more than the limit of {max_bytes}{hint}", meta.len())));
     }
     let file = std::fs::File::open(path).map_err(|e| IoError::io(path, e))?;
     let mut bytes = Vec::with_capacity(meta.len() as usize);

@@ -10,6 +10,7 @@ use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::{Device, Tensor, TensorData};
 
+use crate::features::{fourier_features, fourier_width};
 use crate::nn::{Block, CrossBlock};
 
 /// Surface points of a mesh in model space, each with its unit normal.
@@ -50,21 +51,14 @@ impl PointCloud {
     /// the normal.
     pub fn features(&self, bands: usize, out: &mut Vec<f32>) {
         for (p, n) in self.positions.iter().zip(&self.normals) {
-            for x in p.to_array() {
-                out.push(x);
-                for k in 0..bands {
-                    let a = (1u32 << k) as f32 * std::f32::consts::PI * x;
-                    out.push(a.sin());
-                    out.push(a.cos());
-                }
-            }
+            fourier_features(&p.to_array(), bands, out);
             out.extend(n.to_array());
         }
     }
 }
 
 pub fn point_feature_width(bands: usize) -> usize {
-    3 * (1 + 2 * bands) + 3
+    fourier_width(3, bands) + 3
 }
 
 /// Features `[B, N, F]` of equally sized point clouds.

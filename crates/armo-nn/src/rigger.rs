@@ -1,13 +1,13 @@
-//! The learned rigger for inference: a model folder (or its files' bytes, for a model built into
-//! the binary) loaded into the frozen ArAE, the denoiser and the latent statistics; and the
-//! path from a point cloud to skeleton tokens: shape tokens → DDIM → latents → grammar-constrained
-//! decoding.
+//! The learned rigger for inference: a model's files (read from a model folder by
+//! `armo_skeleton::Learned::load`, or built into the binary) loaded into its network, and the path
+//! from a point cloud to skeleton tokens: shape tokens → a latent (by DDIM for the diffusion
+//! variant, straight from the point encoder for the direct one) → grammar-constrained decoding.
 //!
-//! A model folder holds `config.json` (its `model` section is the [`DenoiserConfig`]),
-//! `latent_stats.json`, `arae.json` and `arae.safetensors` (the ArAE it decodes with), and the
-//! denoiser's weights: `model.safetensors`, or `checkpoint/model.safetensors` while it trains.
+//! A model folder holds `config.json` (its `model` section is a [`DenoiserConfig`] or a
+//! [`DirectConfig`], which tells the variants apart), `latent_stats.json`, `arae.json` and
+//! `arae.safetensors` (the ArAE the diffusion variant decodes with), and the network's weights:
+//! `model.safetensors`, or `checkpoint/model.safetensors` while it trains.
 
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use burn::tensor::{Device, Tensor};
@@ -36,44 +36,6 @@ pub const ARAE_CONFIG: &str = "arae.json";
 pub const ARAE_WEIGHTS: &str = "arae.safetensors";
 pub const WEIGHTS: &str = "model.safetensors";
 
-impl ModelFiles {
-    /// Reads a model folder; its newest weights are the final ones, else the checkpoint's. Each
-    /// file must be a regular file of at most [`MAX_MODEL_FILE`] bytes (checked before reading).
-    pub fn read(dir: &Path) -> Result<Self, NetworkError> {
-        let bytes = |name: &Path| -> Result<Vec<u8>, NetworkError> {
-            let refuse =
-                |why: &str| NetworkError::io(name, std::io::Error::new(std::io::ErrorKind::InvalidData, why));
-            let meta = std::fs::metadata(name).map_err(|e| NetworkError::io(name, e))?;
-            if !meta.is_file() {
-                return Err(refuse("not a regular file"));
-            }
-            if meta.len() > MAX_MODEL_FILE {
-                return Err(refuse("larger than any model file armo writes (512 MiB)"));
-            }
-            std::fs::read(name).map_err(|e| NetworkError::io(name, e))
-        };
-        let text = |name: &str| {
-            let path = dir.join(name);
-            String::from_utf8(bytes(&path)?)
-                .map_err(|_| NetworkError::Weights(format!("{}: not UTF-8", path.display())))
-        };
-        let weights = [dir.join(WEIGHTS), dir.join("checkpoint").join(WEIGHTS)]
-            .into_iter()
-            .find(|p| p.is_file())
-            .unwrap_or_else(|| dir.join(WEIGHTS));
-        Ok(Self {
-            config: text(CONFIG)?,
-            latent_stats: text(LATENT_STATS)?,
-            arae_config: text(ARAE_CONFIG)?,
-            arae_weights: bytes(&dir.join(ARAE_WEIGHTS))?,
-            weights: bytes(&weights)?,
-        })
-    }
-}
-
-/// The largest model file [`ModelFiles::read`] reads (armo's are a few MiB).
-pub const MAX_MODEL_FILE: u64 = 512 << 20;
-
 /// How the rigger turns one shape into skeletons.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RigOptions {
@@ -83,7 +45,7 @@ pub struct RigOptions {
     pub decode: DecodeOptions,
 }
 
-/// Time spent in each stage of [`Rigger::skeleton_tokens_timed`].
+/// Time spent in each stage of [`Rigger::skeleton_tokens`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NetworkTiming {
     /// Point features and the point encoder.
@@ -131,10 +93,6 @@ enum ModelConfig {
 }
 
 impl Rigger {
-    pub fn load(dir: &Path) -> Result<Self, NetworkError> {
-        Self::from_files(ModelFiles::read(dir)?, &dir.display().to_string())
-    }
-
     /// Builds the rigger from a model's files; `name` says where they came from in errors.
     pub fn from_files(files: ModelFiles, name: &str) -> Result<Self, NetworkError> {
         let fail = |what: &str, e: String| NetworkError::Weights(format!("{name}: {what}: {e}"));
@@ -187,13 +145,9 @@ impl Rigger {
 
     /// Skeleton token sequences (coordinates only) for `cloud`, a shape in model space with
     /// [`Rigger::points`] points: one per candidate (a latent drawn by diffusion; the direct
-    /// variant samples its tokens instead, greedily for the first candidate).
-    pub fn skeleton_tokens(&self, cloud: &PointCloud, options: &RigOptions) -> Vec<Vec<u32>> {
-        self.skeleton_tokens_timed(cloud, options).0
-    }
-
-    /// [`Rigger::skeleton_tokens`], and how long each stage took.
-    pub fn skeleton_tokens_timed(
+    /// variant samples its tokens instead, greedily for the first candidate); and how long each
+    /// stage took.
+    pub fn skeleton_tokens(
         &self,
         cloud: &PointCloud,
         options: &RigOptions,

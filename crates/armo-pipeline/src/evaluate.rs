@@ -2,7 +2,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
 use armo_core::Model;
-use armo_core::lbs::{deform, pose_transforms, posed_skeleton, random_rotations};
+use armo_core::lbs::random_pose;
 use armo_eval::{Row, Table, skeleton_metrics, skin_metrics};
 use armo_io::manifest::{Manifest, ManifestEntry};
 use armo_skeleton::SkeletonMethod;
@@ -92,11 +92,9 @@ fn posed(mut gt: Model, id: &str, k: usize, poses: Poses) -> Model {
     let hash =
         id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
     let mut rng = StdRng::seed_from_u64(hash ^ k as u64);
-    let rotations = random_rotations(&mut rng, rig.skeleton.len(), poses.degrees.to_radians());
-    let transforms = pose_transforms(&rig.skeleton, &rotations);
-    gt.mesh.positions = deform(&gt.mesh.positions, &rig.skin, &transforms);
+    (rig.skeleton, gt.mesh.positions) =
+        random_pose(rig, &gt.mesh.positions, &mut rng, poses.degrees.to_radians());
     gt.mesh.normals = None;
-    rig.skeleton = posed_skeleton(&rig.skeleton, &transforms);
     gt
 }
 

@@ -16,7 +16,8 @@ use armo_skin::SkinningMethod;
 
 pub use evaluate::{EvalSource, GroundTruth, Poses, evaluate};
 pub use methods::{
-    SkeletonOptions, SkinningOptions, skeleton_method, skeleton_methods, skinning_method, skinning_methods,
+    SkeletonOptions, SkinningOptions, learned_method, skeleton_method, skeleton_methods, skinning_method,
+    skinning_methods,
 };
 
 /// How long each stage of [`rig`] took.

@@ -50,13 +50,13 @@ impl Default for SkeletonOptions {
 }
 
 fn learned(options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
-    let mut method = match &options.model {
-        Some(dir) => Learned::new(
-            armo_nn::Rigger::load(dir)
-                .with_context(|| format!("{}: cannot load the model", dir.display()))?,
-        ),
-        None => Learned::shipped().context("the shipped model does not load (a bug; please report it)")?,
-    };
+    Ok(Box::new(learned_method(options)?))
+}
+
+/// The learned rigger with `options` applied (what `--method learned` builds), for callers that
+/// need more than [`SkeletonMethod`] (its stage timings).
+pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
+    // The options that need no model are checked before one is loaded.
     if !(1..=16).contains(&options.candidates) {
         bail!("--candidates must be between 1 and 16");
     }
@@ -66,6 +66,12 @@ fn learned(options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
     if !(0.0..=10.0).contains(&options.guidance) {
         bail!("--guidance must be between 0 and 10");
     }
+    let mut method = match &options.model {
+        Some(dir) => {
+            Learned::load(dir).with_context(|| format!("{}: cannot load the model", dir.display()))?
+        }
+        None => Learned::shipped().context("the shipped model does not load (a bug; please report it)")?,
+    };
     let cap = method.options.decode.max_joints;
     let max_joints = options.max_joints.unwrap_or(cap);
     if options.min_joints < 1 || options.min_joints > max_joints || max_joints > cap {
@@ -77,7 +83,7 @@ fn learned(options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };
     method.options.decode.min_joints = options.min_joints;
     method.options.decode.max_joints = max_joints;
-    Ok(Box::new(method))
+    Ok(method)
 }
 
 /// Every skinning method, the default first.

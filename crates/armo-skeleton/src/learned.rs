@@ -1,13 +1,16 @@
 //! The learned rigger as a skeleton method (paper §4.2, Fig. 3b): the mesh in model space → 1,024
-//! surface points → shape tokens → DDIM over the ArAE latent → grammar-constrained decoding →
-//! detokenised skeleton, back in the mesh's own space. With several candidates, the skeleton that
-//! fits the mesh best by a score that needs no ground truth is kept ([`fit_score`]).
+//! surface points → shape tokens → a skeleton latent (by DDIM, or straight from the point encoder
+//! in the direct variant) → grammar-constrained decoding → detokenised skeleton, back in the mesh's
+//! own space. With several candidates, the skeleton that fits the mesh best by a score that needs
+//! no ground truth is kept ([`fit_score`]). Model folders are read here, with armo-io's reader.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
 
 use armo_core::{Mesh, Normalization, Skeleton, Vec3};
 use armo_geom::segment::segment_distance;
-use std::time::{Duration, Instant};
-
-use armo_nn::{ModelFiles, NetworkTiming, PointCloud, RigOptions, Rigger};
+use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
+use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};
 use armo_tokens::{Strictness, detokenize};
 
 use crate::{RigError, SkeletonMethod};
@@ -35,6 +38,30 @@ impl Learned {
         Self { rigger, options, point_seed: 0 }
     }
 
+    /// The model of a model folder (an `armo train rig` run): its final weights, else its
+    /// checkpoint's. Each file is read as armo reads any input (a regular file, within
+    /// `--max-file-mb`) and at most [`MAX_MODEL_FILE`] bytes.
+    pub fn load(dir: &Path) -> Result<Self, ModelError> {
+        let bytes = |path: &Path| armo_io::read_bytes_at_most(path, MAX_MODEL_FILE);
+        let text = |name: &str| -> Result<String, ModelError> {
+            let path = dir.join(name);
+            String::from_utf8(bytes(&path)?)
+                .map_err(|_| NetworkError::Weights(format!("{}: not UTF-8", path.display())).into())
+        };
+        let weights = [dir.join(WEIGHTS), dir.join("checkpoint").join(WEIGHTS)]
+            .into_iter()
+            .find(|p| p.is_file())
+            .unwrap_or_else(|| dir.join(WEIGHTS));
+        let files = ModelFiles {
+            config: text(CONFIG)?,
+            latent_stats: text(LATENT_STATS)?,
+            arae_config: text(ARAE_CONFIG)?,
+            arae_weights: bytes(&dir.join(ARAE_WEIGHTS))?,
+            weights: bytes(&weights)?,
+        };
+        Ok(Self::new(Rigger::from_files(files, &dir.display().to_string())?))
+    }
+
     /// The model shipped inside armo (`models/default`).
     pub fn shipped() -> Result<Self, armo_nn::NetworkError> {
         let files = ModelFiles {
@@ -51,57 +78,50 @@ impl Learned {
         &self.rigger
     }
 
-    /// Candidate skeletons of `mesh` in model space, the points they were read from, the
-    /// transform back to the mesh's space, and the time of each stage.
-    pub fn candidates(&self, mesh: &Mesh) -> Result<Candidates, RigError> {
+    /// The best candidate skeleton of `mesh` in the mesh's space, and the time of each stage.
+    pub fn skeleton_timed(&self, mesh: &Mesh) -> Result<(Skeleton, LearnedTiming), RigError> {
         let start = Instant::now();
         if mesh.positions.is_empty() {
             return Err(RigError::EmptyMesh);
         }
         let space = Normalization::model_space(mesh);
-        let local = Mesh {
-            positions: space.apply_all(&mesh.positions),
-            triangles: mesh.triangles.clone(),
-            normals: None,
-        };
+        let local = Mesh::new(space.apply_all(&mesh.positions), mesh.triangles.clone());
         let cloud =
             PointCloud::sample(&local, self.rigger.points, self.point_seed).ok_or(RigError::NoSurface)?;
-        let sampled = start.elapsed();
+        let points = start.elapsed();
+        let (lo, hi) = local.bounds().ok_or(RigError::EmptyMesh)?;
         let config = &self.rigger.arae_config;
-        let (tokens, network) = self.rigger.skeleton_tokens_timed(&cloud, &self.options);
-        let skeletons = tokens
+        let (tokens, network) = self.rigger.skeleton_tokens(&cloud, &self.options);
+        let mut best = tokens
             .iter()
-            .filter_map(|tokens| {
-                detokenize(tokens, config.vocab(), config.quantizer(), Strictness::Repair).ok()
+            .filter_map(|t| detokenize(t, config.vocab(), config.quantizer(), Strictness::Repair).ok())
+            .map(|d| {
+                // Model space is the cube around the mesh's box, so a decoded joint can fall beside
+                // a flat mesh, where no joint of a rig belongs: it is moved into the box.
+                let mut s = d.skeleton;
+                s.positions.iter_mut().for_each(|p| *p = p.clamp(lo, hi));
+                s
             })
-            .map(|d| inside_box(d.skeleton, &local))
             .filter(|s| !s.is_empty() && s.validate().is_ok())
-            .collect();
-        Ok(Candidates { skeletons, cloud, space, timing: LearnedTiming { points: sampled, network } })
-    }
-
-    /// The best candidate skeleton of `mesh` in the mesh's space, and the time of each stage.
-    pub fn skeleton_timed(&self, mesh: &Mesh) -> Result<(Skeleton, LearnedTiming), RigError> {
-        let Candidates { skeletons, cloud, space, timing } = self.candidates(mesh)?;
-        let mut best = skeletons
-            .into_iter()
             .map(|s| (fit_score(&s, &cloud), s))
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, s)| s)
             .ok_or(RigError::Decode)?;
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
-        Ok((best, timing))
+        Ok((best, LearnedTiming { points, network }))
     }
 }
 
-/// What [`Learned::candidates`] returns.
-pub struct Candidates {
-    /// Valid skeletons, model space.
-    pub skeletons: Vec<Skeleton>,
-    pub cloud: PointCloud,
-    /// Model space of the mesh (invert it to go back).
-    pub space: Normalization,
-    pub timing: LearnedTiming,
+/// The largest model file [`Learned::load`] reads (armo's are a few MiB).
+pub const MAX_MODEL_FILE: u64 = 512 << 20;
+
+/// What can go wrong loading a model folder.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    File(#[from] armo_io::IoError),
+    #[error(transparent)]
+    Network(#[from] NetworkError),
 }
 
 /// Time spent in each stage of the learned rigger.
@@ -120,15 +140,6 @@ impl SkeletonMethod for Learned {
     fn skeleton(&self, mesh: &Mesh) -> Result<Skeleton, RigError> {
         self.skeleton_timed(mesh).map(|(skeleton, _)| skeleton)
     }
-}
-
-/// `skeleton` with every joint moved into `mesh`'s bounding box: model space is the cube around
-/// the box, so a decoded joint can fall beside a flat mesh, where no joint of a rig belongs.
-fn inside_box(mut skeleton: Skeleton, mesh: &Mesh) -> Skeleton {
-    if let Some((lo, hi)) = mesh.bounds() {
-        skeleton.positions.iter_mut().for_each(|p| *p = p.clamp(lo, hi));
-    }
-    skeleton
 }
 
 /// How badly a skeleton (model space) fits a shape, without ground truth; lower is better. The

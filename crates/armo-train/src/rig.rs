@@ -129,10 +129,6 @@ impl RigTrainingSet {
         Self { config, synth, points, quantizer, real: by_category(real) }
     }
 
-    pub fn real_models(&self) -> usize {
-        self.real.iter().map(Vec::len).sum()
-    }
-
     /// The `size` examples of `step` (drawn in parallel; each from its own seed).
     pub fn batch(&self, seed: u64, step: u64, size: usize) -> Vec<RigExample> {
         (0..size)
@@ -164,9 +160,8 @@ impl RigTrainingSet {
             generated = generate(category, rng.random_range(0..HELD_OUT_SEED), &self.synth).model;
             &generated
         };
-        let (mesh, skeleton) = posed_in_model_space(model, pose, rng)?;
+        let (mesh, mut skeleton) = posed_in_model_space(model, pose, rng)?;
         let mut cloud = PointCloud::sample(&mesh, self.points, rng.random())?;
-        let mut skeleton = skeleton;
         if skeleton.is_empty() || skeleton.len() > c.max_joints {
             return None;
         }
@@ -377,13 +372,8 @@ impl Task for RigTask<'_> {
     fn unit(&self) -> &'static str {
         "examples"
     }
-    fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<Denoiser, TrainError> {
-        let model = Denoiser::new(&self.run.model, device);
-        let Some(from) = &self.run.train.init_from else { return Ok(model) };
-        let from = RunDir::new(Path::new(from));
-        let weights = from.latest_weights()?;
-        progress.message(&format!("starting from the weights of {}", weights.display()));
-        Ok(armo_nn::load_module(model, &weights)?)
+    fn new_model(&self, device: &Device, _: &dyn Progress) -> Result<Denoiser, TrainError> {
+        Ok(Denoiser::new(&self.run.model, device))
     }
     fn load_model(&self, weights: &Path, device: &Device) -> Result<Denoiser, TrainError> {
         Ok(armo_nn::load_module(Denoiser::new(&self.run.model, device), weights)?)
@@ -420,6 +410,16 @@ pub struct DirectRunConfig {
     pub train: TrainConfig,
 }
 
+impl DirectRunConfig {
+    /// A direct rigger config from JSON text, checked whole.
+    fn parse(text: &str) -> Result<Self, String> {
+        let config: Self = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        config.model.validate().map_err(|e| format!("model: {e}"))?;
+        check_data(&config.data, &config.train)?;
+        Ok(config)
+    }
+}
+
 /// Either rigger run config, told apart by their model sections.
 pub enum AnyRigRun {
     Diffusion(RigRunConfig),
@@ -429,21 +429,14 @@ pub enum AnyRigRun {
 impl AnyRigRun {
     pub fn load(path: &Path) -> Result<Self, TrainError> {
         let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
-        let direct = serde_json::from_str::<DirectRunConfig>(&text);
-        let config = match (RigRunConfig::parse(&text), direct) {
-            (Ok(diffusion), _) => return Ok(Self::Diffusion(diffusion)),
-            (Err(_), Ok(direct)) => direct,
-            (Err(diffusion), Err(direct)) => {
-                return Err(TrainError::Config(format!(
-                    "{}: neither a diffusion rigger config ({diffusion}) nor a direct one ({direct})",
-                    path.display()
-                )));
-            }
-        };
-        config.model.validate().map_err(|e| TrainError::Config(format!("{}: model: {e}", path.display())))?;
-        check_data(&config.data, &config.train)
-            .map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
-        Ok(Self::Direct(config))
+        match (RigRunConfig::parse(&text), DirectRunConfig::parse(&text)) {
+            (Ok(diffusion), _) => Ok(Self::Diffusion(diffusion)),
+            (Err(_), Ok(direct)) => Ok(Self::Direct(direct)),
+            (Err(diffusion), Err(direct)) => Err(TrainError::Config(format!(
+                "{}: neither a diffusion rigger config ({diffusion}) nor a direct one ({direct})",
+                path.display()
+            ))),
+        }
     }
 }
 
@@ -488,14 +481,8 @@ impl Task for DirectTask<'_> {
     fn unit(&self) -> &'static str {
         "tokens"
     }
-    /// A fresh point encoder before the ArAE's trained decoder; or, with `train.init_from`, the
-    /// whole rigger of that run (fine-tuning).
+    /// A fresh point encoder before the ArAE's trained decoder.
     fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<DirectRigger, TrainError> {
-        if let Some(from) = &self.run.train.init_from {
-            let weights = RunDir::new(Path::new(from)).latest_weights()?;
-            progress.message(&format!("starting from the weights of {}", weights.display()));
-            return self.load_model(&weights, device);
-        }
         let arae = armo_nn::load_weights(&self.frozen.config, &self.frozen.weights, device)?;
         progress.message(&format!("decoder from {}", self.frozen.weights.display()));
         Ok(DirectRigger::new(&self.run.model, &self.frozen.config, arae, device))

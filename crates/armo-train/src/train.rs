@@ -76,9 +76,15 @@ pub trait Task: Sync {
     fn train_config(&self) -> &TrainConfig;
     /// What a unit of [`Task::units`] is, for the log's throughput column.
     fn unit(&self) -> &'static str;
-    /// The model a new run starts from (drawn from the device's seed, or `init_from`).
+    /// The model a new run starts from without `train.init_from` (drawn from the device's seed,
+    /// or built on a trained part).
     fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<Self::Model, TrainError>;
     fn load_model(&self, weights: &Path, device: &Device) -> Result<Self::Model, TrainError>;
+    /// Checks that the run of `train.init_from` holds this task's kind of network, before its
+    /// weights are loaded (a mismatch of shapes is caught by the loading anyway).
+    fn check_init_from(&self, _from: &RunDir) -> Result<(), TrainError> {
+        Ok(())
+    }
     /// Writes what a new run folder needs besides the config (e.g. the frozen networks it uses).
     fn prepare(&self, _dir: &RunDir) -> Result<(), TrainError> {
         Ok(())
@@ -137,18 +143,17 @@ impl Task for ArAeTask<'_> {
     fn unit(&self) -> &'static str {
         "tokens"
     }
-    fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<ArAe, TrainError> {
-        let Some(from) = &self.run.train.init_from else { return Ok(ArAe::new(&self.run.model, device)) };
-        let from = RunDir::new(Path::new(from));
+    fn new_model(&self, device: &Device, _: &dyn Progress) -> Result<ArAe, TrainError> {
+        Ok(ArAe::new(&self.run.model, device))
+    }
+    fn check_init_from(&self, from: &RunDir) -> Result<(), TrainError> {
         if RunConfig::load(&from.config())?.model != self.run.model {
             return Err(TrainError::Config(format!(
                 "train.init_from {}: that run's model config differs from this one's",
                 from.root.display()
             )));
         }
-        let weights = from.latest_weights()?;
-        progress.message(&format!("starting from the weights of {}", weights.display()));
-        Ok(load_weights(&self.run.model, &weights, device)?)
+        Ok(())
     }
     fn load_model(&self, weights: &Path, device: &Device) -> Result<ArAe, TrainError> {
         Ok(load_weights(&self.run.model, weights, device)?)
@@ -321,7 +326,17 @@ fn open_run<T: Task>(
     )?;
     write_file(&dir.validation_log(), b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n")?;
     device.seed(tc.seed);
-    let model = task.new_model(device, progress)?;
+    let model = match &tc.init_from {
+        // Fine-tuning: the weights of another run, with a fresh optimizer.
+        Some(from) => {
+            let from = RunDir::new(Path::new(from));
+            task.check_init_from(&from)?;
+            let weights = from.latest_weights()?;
+            progress.message(&format!("starting from the weights of {}", weights.display()));
+            task.load_model(&weights, device)?
+        }
+        None => task.new_model(device, progress)?,
+    };
     Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
 }
 

@@ -2,7 +2,7 @@
 //! class-balanced, with the online pose augmentation of paper §5.1. A batch depends only on
 //! (seed, step), so a resumed run sees exactly the batches it would have seen.
 
-use armo_core::lbs::{deform, pose_transforms, posed_skeleton, random_rotations};
+use armo_core::lbs::{pose_transforms, posed_skeleton, random_pose, random_rotations};
 use armo_core::{LabelledModel, Mesh, Model, Normalization, Skeleton, bounds_of};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Ordering, Quantizer};
@@ -182,14 +182,7 @@ pub fn real_skeleton(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Opti
 pub fn posed_in_model_space(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Option<(Mesh, Skeleton)> {
     let rig = model.rig.as_ref()?;
     let (skeleton, positions) = match pose {
-        Some(limit) => {
-            let transforms =
-                pose_transforms(&rig.skeleton, &random_rotations(rng, rig.skeleton.len(), limit));
-            (
-                posed_skeleton(&rig.skeleton, &transforms),
-                deform(&model.mesh.positions, &rig.skin, &transforms),
-            )
-        }
+        Some(limit) => random_pose(rig, &model.mesh.positions, rng, limit),
         None => (rig.skeleton.clone(), model.mesh.positions.clone()),
     };
     let (lo, hi) = bounds_of(&positions)?;

@@ -163,14 +163,7 @@ fn rig(
     train_config: Option<&std::path::Path>,
 ) -> Result<()> {
     let options = learned.options();
-    let method = match &options.model {
-        Some(dir) => armo_skeleton::Learned::new(armo_nn::Rigger::load(dir)?),
-        None => armo_skeleton::Learned::shipped()?,
-    };
-    let mut method = method;
-    method.options.candidates = options.candidates;
-    method.options.sampler.steps = options.steps;
-    method.options.sampler.guidance = options.guidance;
+    let method = armo_pipeline::learned_method(&options)?;
     let skinning = skinning_method(armo_pipeline::skinning_methods()[0], &Default::default())?;
     let (mesh, _) = star_creature(triangles, 30, 6);
     let out = std::env::temp_dir().join(format!("armo-bench-{}.glb", std::process::id()));
