@@ -317,3 +317,31 @@ fn a_folder_batch_never_writes_one_output_twice_or_over_an_input() {
     assert!(!out.status.success());
     assert!(text(&out.stderr).contains("would both be written"), "{}", text(&out.stderr));
 }
+
+#[test]
+fn skin_leaves_the_helper_joints_of_a_real_rig_without_weight() {
+    // platformer_robot's skin holds 27 joints, of which its artist weighted 14 (the rest are IK
+    // and control targets, and a floor-level MASTER root).
+    let robot = armo_testkit::shared_rigged_dir().join("godot_demos/platformer_robot.glb");
+    let source = armo_io::read_model(&robot).unwrap().rig.unwrap();
+    let deforming = source.skin.joints_used(source.skeleton.len());
+    assert_eq!(deforming.iter().filter(|&&d| d).count(), 14);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("robot.glb");
+    let (r, o) = (robot.to_str().unwrap(), out.to_str().unwrap());
+    let run = armo(&["skin", "--mesh", r, "--skeleton", r, "-o", o]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let rig = armo_io::read_model(&out).unwrap().rig.unwrap();
+    assert_eq!(rig.skeleton.len(), 27, "helper joints stay in the skeleton");
+    let used = rig.skin.joints_used(rig.skeleton.len());
+    for (j, name) in rig.skeleton.names.iter().enumerate() {
+        assert!(!used[j] || deforming[j], "helper joint {name} got weight");
+    }
+    assert_eq!(rig.skin.unweighted_count(), 0);
+    // --all-joints turns the rule off: helpers take weight again.
+    let run = armo(&["skin", "--mesh", r, "--skeleton", r, "--all-joints", "-o", o]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let rig = armo_io::read_model(&out).unwrap().rig.unwrap();
+    let used = rig.skin.joints_used(rig.skeleton.len());
+    assert!((0..27).any(|j| used[j] && !deforming[j]));
+}

@@ -12,6 +12,7 @@ mod skin;
 pub mod space;
 pub mod summary;
 mod union_find;
+mod weld;
 
 pub use glam::Vec3;
 pub use mesh::{Mesh, MeshError, bounds_of};
@@ -20,3 +21,4 @@ pub use skeleton::{Skeleton, SkeletonError};
 pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLERANCE, top_k_of};
 pub use space::Normalization;
 pub use union_find::UnionFind;
+pub use weld::Welded;

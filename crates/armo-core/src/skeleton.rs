@@ -1,4 +1,4 @@
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use thiserror::Error;
 
 /// A joint hierarchy in its bind (rest) pose: world-space joint positions and a parent per joint.
@@ -152,6 +152,32 @@ impl Skeleton {
         out
     }
 
+    /// World rotations of the bind pose that point each joint's +Y axis along its bone, the
+    /// convention of Blender's glTF importer and most tools (a bone's direction is its joint's
+    /// +Y): toward its child, or, with several children, toward the one heading the most joints
+    /// (the spine rather than a leg at the hips). A leaf continues its parent's direction; a lone
+    /// root keeps the identity. Each rotation is the parent's turned by the shortest arc, so
+    /// chains do not twist. Requires a valid skeleton.
+    pub fn bone_rotations(&self) -> Vec<Quat> {
+        let children = self.children();
+        let mut descendants = vec![0usize; self.len()];
+        for &j in self.topological_order().iter().rev() {
+            descendants[j] += children[j].iter().map(|&c| descendants[c] + 1).sum::<usize>();
+        }
+        let mut rotations = vec![Quat::IDENTITY; self.len()];
+        for j in self.topological_order() {
+            let parent = self.parents[j].map_or(Quat::IDENTITY, |p| rotations[p]);
+            let main_child =
+                children[j].iter().copied().max_by_key(|&c| (descendants[c], std::cmp::Reverse(c)));
+            let direction = main_child.and_then(|c| (self.positions[c] - self.positions[j]).try_normalize());
+            rotations[j] = match direction {
+                Some(d) => (Quat::from_rotation_arc(parent * Vec3::Y, d) * parent).normalize(),
+                None => parent,
+            };
+        }
+        rotations
+    }
+
     /// Keeps the joints for which `keep` is true; a dropped joint's children move to its nearest
     /// kept ancestor. Returns the new skeleton and, for each old joint, its new index if kept.
     pub fn retain(&self, keep: &[bool]) -> (Skeleton, Vec<Option<usize>>) {
@@ -185,6 +211,31 @@ mod tests {
             positions: (0..n).map(|i| Vec3::new(i as f32, 0.0, 0.0)).collect(),
             parents,
         }
+    }
+
+    #[test]
+    fn bone_rotations_point_each_joint_at_its_main_child() {
+        // Hips with a short leg and a longer spine; the spine heads more joints, so it wins.
+        let s = Skeleton {
+            names: (0..5).map(|i| format!("j{i}")).collect(),
+            positions: vec![
+                Vec3::ZERO,
+                Vec3::new(0.3, -1.0, 0.0),
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(0.0, 0.0, 2.0),
+                Vec3::new(0.0, -1.0, 2.0),
+            ],
+            parents: vec![None, Some(0), Some(0), Some(2), Some(3)],
+        };
+        let r = s.bone_rotations();
+        let y = |j: usize| r[j] * Vec3::Y;
+        assert!(y(0).distance(Vec3::Z) < 1e-5);
+        assert!(y(2).distance(Vec3::Z) < 1e-5);
+        assert!(y(3).distance(-Vec3::Y) < 1e-5);
+        // Leaves continue their parent's direction.
+        assert!(y(1).distance(y(0)) < 1e-5);
+        assert!(y(4).distance(y(3)) < 1e-5);
+        assert!(r.iter().all(|q| q.is_normalized()));
     }
 
     #[test]

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use crate::{Model, UnionFind};
+use crate::Model;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -51,7 +51,7 @@ pub fn summarize(model: &Model) -> Summary {
     Summary {
         vertices: mesh.vertex_count(),
         triangles: mesh.triangles.len(),
-        components: connected_components(model),
+        components: crate::Welded::new(mesh).part_count,
         bbox_min: lo.to_array(),
         bbox_max: hi.to_array(),
         joints,
@@ -62,20 +62,4 @@ pub fn summarize(model: &Model) -> Summary {
         non_influencing_joints: non_influencing,
         warnings,
     }
-}
-
-fn connected_components(model: &Model) -> usize {
-    let mesh = &model.mesh;
-    let mut uf = UnionFind::new(mesh.vertex_count());
-    let mut first_at: std::collections::HashMap<[u32; 3], usize> = Default::default();
-    for (i, p) in mesh.positions.iter().enumerate() {
-        let key = p.to_array().map(f32::to_bits);
-        let first = *first_at.entry(key).or_insert(i);
-        uf.union(first, i);
-    }
-    for t in &mesh.triangles {
-        uf.union(t[0] as usize, t[1] as usize);
-        uf.union(t[0] as usize, t[2] as usize);
-    }
-    (0..mesh.vertex_count()).filter(|&i| uf.find(i) == i).count()
 }

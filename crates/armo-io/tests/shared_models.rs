@@ -102,5 +102,9 @@ fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
         assert_eq!(report["skinnedMeshes"], 1, "{id}: {report}");
         assert_eq!(report["bones"], model.skeleton().unwrap().len(), "{id}");
         assert_eq!(report["vertices"], model.mesh.vertex_count(), "{id}");
+        // In the bind pose three.js puts every vertex where it is stored, and each joint's +Y
+        // points at its main child (what Blender's importer reads as the bone's direction).
+        assert!(report["restError"].as_f64().unwrap() < 1e-4, "{id}: {report}");
+        assert!(report["boneAxisError"].as_f64().unwrap() < 1e-3, "{id}: {report}");
     }
 }

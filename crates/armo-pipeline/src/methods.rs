@@ -7,7 +7,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use armo_skeleton::{Geometric, Learned, SkeletonMethod};
-use armo_skin::{GeodesicVoxelBinding, InverseDistance, NearestBone, SkinningMethod};
+use armo_skin::{
+    BoneHeat, GeodesicVoxelBinding, InverseDistance, NearestBone, PartAware, RigidParts, SkinningMethod,
+};
 
 type SkeletonFactory = fn(&SkeletonOptions) -> Result<Box<dyn SkeletonMethod>>;
 type SkinningFactory = fn(&SkinningOptions) -> Result<Box<dyn SkinningMethod>>;
@@ -87,8 +89,13 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
 }
 
 /// Every skinning method, the default first.
-const SKINNING: &[SkinningFactory] =
-    &[gvb, |_| Ok(Box::new(InverseDistance::default())), |_| Ok(Box::new(NearestBone))];
+const SKINNING: &[SkinningFactory] = &[
+    part_aware,
+    bone_heat,
+    gvb,
+    |_| Ok(Box::new(InverseDistance::default())),
+    |_| Ok(Box::new(NearestBone)),
+];
 
 /// Names accepted by [`skeleton_method`], the default first.
 pub fn skeleton_methods() -> Vec<&'static str> {
@@ -110,12 +117,23 @@ pub fn skeleton_method(name: &str, options: &SkeletonOptions) -> Result<Box<dyn 
     }
 }
 
-/// Overrides of a skinning method's defaults (today only GVB has options).
+/// Overrides of the skinning methods' defaults.
 #[derive(Clone, Debug, Default)]
 pub struct SkinningOptions {
+    /// GVB voxels along the longest side.
     pub resolution: Option<usize>,
+    /// GVB falloff α.
     pub falloff: Option<f32>,
+    /// Influences kept per vertex (GVB, bone heat).
     pub max_influences: Option<usize>,
+    /// Bone heat's constant c.
+    pub heat: Option<f32>,
+    /// `auto`: which parts bind rigidly.
+    pub rigid_parts: Option<RigidParts>,
+    /// `auto`: area share of a part's winning joint that binds it rigidly.
+    pub rigid_share: Option<f32>,
+    /// `auto`: the method for the parts that are not rigid (a name of this registry).
+    pub smooth: Option<String>,
 }
 
 pub fn skinning_method(name: &str, options: &SkinningOptions) -> Result<Box<dyn SkinningMethod>> {
@@ -125,6 +143,37 @@ pub fn skinning_method(name: &str, options: &SkinningOptions) -> Result<Box<dyn 
         }
     }
     bail!("unknown skinning method {name:?}; choose one of {}", skinning_methods().join(", "))
+}
+
+fn part_aware(options: &SkinningOptions) -> Result<Box<dyn SkinningMethod>> {
+    let mut method = PartAware::default();
+    method.rigid_parts = options.rigid_parts.unwrap_or(method.rigid_parts);
+    method.rigid_share = options.rigid_share.unwrap_or(method.rigid_share);
+    if !(0.0..=1.0).contains(&method.rigid_share) {
+        bail!("--rigid-share must be in [0, 1]");
+    }
+    if let Some(name) = &options.smooth {
+        if name == method.name() {
+            bail!("--smooth must name another method than auto");
+        }
+        method.smooth = skinning_method(name, options)?;
+    } else {
+        method.smooth = bone_heat(options)?;
+    }
+    Ok(Box::new(method))
+}
+
+fn bone_heat(options: &SkinningOptions) -> Result<Box<dyn SkinningMethod>> {
+    let mut method = BoneHeat::default();
+    method.heat = options.heat.unwrap_or(method.heat);
+    method.max_influences = options.max_influences.unwrap_or(method.max_influences);
+    if !(method.heat > 0.0 && method.heat <= 1000.0) {
+        bail!("--heat must be in (0, 1000]");
+    }
+    if !(1..=8).contains(&method.max_influences) {
+        bail!("max influences must be between 1 and 8");
+    }
+    Ok(Box::new(method))
 }
 
 fn gvb(options: &SkinningOptions) -> Result<Box<dyn SkinningMethod>> {

@@ -6,6 +6,7 @@
 
 mod geometric;
 pub mod learned;
+pub mod naming;
 
 use armo_core::{Mesh, Skeleton};
 use thiserror::Error;

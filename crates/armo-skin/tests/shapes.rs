@@ -1,11 +1,15 @@
 //! Skinning methods on simple shapes, where the right answer is known.
 
 use armo_core::{Mesh, Skeleton, Vec3};
-use armo_skin::{GeodesicVoxelBinding, InverseDistance, NearestBone, SkinningMethod};
+use armo_skin::{
+    BoneHeat, GeodesicVoxelBinding, InverseDistance, NearestBone, PartAware, RigidParts, SkinningMethod,
+};
 use armo_testkit::rigged_tube;
 
 fn methods() -> Vec<Box<dyn SkinningMethod>> {
     vec![
+        Box::new(PartAware::default()),
+        Box::new(BoneHeat::default()),
         Box::new(GeodesicVoxelBinding { resolution: 128, ..Default::default() }),
         Box::new(InverseDistance::default()),
         Box::new(NearestBone),
@@ -47,14 +51,18 @@ fn weights_are_monotone_along_the_axis_and_symmetric() {
         assert!(mean_w(0, 0) > 0.6, "{}: base ring follows the base joint", method.name());
         // Mirror symmetry in z: vertex s and its mirror (8 - s) % 8 in each ring. Voxels put the
         // bone axis on one side of a cell boundary, so GVB is symmetric to about a voxel: 0.05
-        // of weight where weights change fastest (at the bend, 128 voxels).
+        // of weight where weights change fastest (at the bend, 128 voxels). The tube's quads are
+        // split along one diagonal, which the mirror flips, so bone heat's cotangent weights
+        // differ slightly between mirror vertices, and an influence near the 0.05 prune
+        // threshold can be kept on one side and dropped on the other: 0.06.
+        let tolerance = if ["auto", "bone-heat"].contains(&method.name()) { 0.06 } else { 0.05 };
         for r in 0..41 {
             for s in 1..4 {
                 let (a, b) = (r * 8 + s, r * 8 + 8 - s);
                 for j in 0..3 {
                     let (wa, wb) = (skin.weight(a, j), skin.weight(b, j));
                     assert!(
-                        (wa - wb).abs() < 0.05,
+                        (wa - wb).abs() < tolerance,
                         "{}: ring {r} side {s} joint {j}: {wa} vs {wb}",
                         method.name()
                     );
@@ -90,19 +98,105 @@ fn separate_parts_do_not_bleed() {
         ],
         parents: vec![None, Some(0), Some(1), Some(0), Some(3)],
     };
-    let gvb = GeodesicVoxelBinding { resolution: 128, ..Default::default() };
-    let skin = gvb.skin(&mesh, &skeleton).unwrap();
     let left_count = left.mesh.vertex_count();
-    for v in 0..mesh.vertex_count() {
-        let other: f32 = if v < left_count {
-            skin.weight(v, 3) + skin.weight(v, 4)
-        } else {
-            skin.weight(v, 1) + skin.weight(v, 2)
-        };
-        assert!(other < 1e-3, "vertex {v} takes {other} from the other bar");
+    let geodesic: [Box<dyn SkinningMethod>; 3] = [
+        Box::new(GeodesicVoxelBinding { resolution: 128, ..Default::default() }),
+        Box::new(BoneHeat::default()),
+        Box::new(PartAware { rigid_parts: RigidParts::Off, ..Default::default() }),
+    ];
+    for method in geodesic {
+        let skin = method.skin(&mesh, &skeleton).unwrap();
+        for v in 0..mesh.vertex_count() {
+            let other: f32 = if v < left_count {
+                skin.weight(v, 3) + skin.weight(v, 4)
+            } else {
+                skin.weight(v, 1) + skin.weight(v, 2)
+            };
+            assert!(other < 1e-3, "{}: vertex {v} takes {other} from the other bar", method.name());
+        }
     }
     // Straight-line inverse distance does bleed here: the test can tell the two apart.
     let idw = InverseDistance::default().skin(&mesh, &skeleton).unwrap();
     let bleed: f32 = (0..left_count).map(|v| idw.weight(v, 3) + idw.weight(v, 4)).sum();
     assert!(bleed > 1.0);
+}
+
+/// A closed box with flat-shaded, split vertices (4 per face), as game exports have.
+fn cuboid(center: Vec3, half: Vec3) -> Mesh {
+    let mut mesh = Mesh::default();
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let n = Vec3::from_array(std::array::from_fn(|i| if i == axis { sign } else { 0.0 }));
+            let (u, v) = (
+                Vec3::from_array(std::array::from_fn(|i| (i == (axis + 1) % 3) as u8 as f32)),
+                Vec3::from_array(std::array::from_fn(|i| (i == (axis + 2) % 3) as u8 as f32)),
+            );
+            let base = mesh.positions.len() as u32;
+            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                mesh.positions.push(center + (n + u * a + v * b) * half);
+            }
+            let quad = if sign > 0.0 { [[0, 1, 2], [0, 2, 3]] } else { [[0, 2, 1], [0, 3, 2]] };
+            mesh.triangles.extend(quad.map(|t| t.map(|i| base + i)));
+        }
+    }
+    mesh
+}
+
+/// A box-built creature: a torso box along x around the hips → chest bone, and a separate leg
+/// box overlapping it, around the leg bone.
+fn box_creature() -> (Mesh, usize, Skeleton) {
+    let mut mesh = cuboid(Vec3::new(0.0, 1.0, 0.0), Vec3::new(1.0, 0.25, 0.25));
+    let torso = mesh.vertex_count();
+    mesh.append(&cuboid(Vec3::new(-0.8, 0.5, 0.0), Vec3::new(0.15, 0.5, 0.15)));
+    let skeleton = Skeleton {
+        names: ["hips", "chest", "leg", "foot"].map(String::from).to_vec(),
+        positions: vec![
+            Vec3::new(-0.8, 1.0, 0.0),
+            Vec3::new(0.8, 1.0, 0.0),
+            Vec3::new(-0.8, 0.9, 0.0),
+            Vec3::new(-0.8, 0.05, 0.0),
+        ],
+        parents: vec![None, Some(0), Some(0), Some(2)],
+    };
+    (mesh, torso, skeleton)
+}
+
+#[test]
+fn auto_binds_box_parts_rigidly_to_their_bone() {
+    let (mesh, torso, skeleton) = box_creature();
+    let skin = PartAware::default().skin(&mesh, &skeleton).unwrap();
+    skin.validate(mesh.vertex_count(), skeleton.len()).unwrap();
+    for (v, list) in skin.influences.iter().enumerate() {
+        let expected = if v < torso { 0 } else { 2 };
+        assert_eq!(list.len(), 1, "vertex {v}: {list:?}");
+        assert_eq!((list[0].joint, list[0].weight), (expected, 1.0), "vertex {v}");
+    }
+    // With rigid parts off the same boxes bend: the test can tell the two apart.
+    let smooth =
+        PartAware { rigid_parts: RigidParts::Off, ..Default::default() }.skin(&mesh, &skeleton).unwrap();
+    assert!(smooth.influences.iter().any(|l| l.len() > 1));
+}
+
+#[test]
+fn a_part_that_sees_no_bone_still_gets_weights() {
+    // The chain lies inside a closed box; a second box beside it is hidden from every bone by
+    // the first box's walls (Blender's bone heat leaves such a part unweighted).
+    let mut mesh = cuboid(Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.2, 0.6, 0.2));
+    let inner = mesh.vertex_count();
+    mesh.append(&cuboid(Vec3::new(0.6, 0.9, 0.0), Vec3::new(0.1, 0.1, 0.1)));
+    let skeleton = Skeleton {
+        names: ["base", "middle", "top"].map(String::from).to_vec(),
+        positions: vec![Vec3::ZERO, Vec3::new(0.0, 0.5, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+        parents: vec![None, Some(0), Some(1)],
+    };
+    for method in [Box::new(BoneHeat::default()) as Box<dyn SkinningMethod>, Box::new(PartAware::default())] {
+        let skin = method.skin(&mesh, &skeleton).unwrap();
+        skin.validate(mesh.vertex_count(), skeleton.len()).unwrap();
+        assert_eq!(skin.unweighted_count(), 0, "{}", method.name());
+        assert!(skin.max_influences() <= 4);
+        // The hidden box sits beside the upper bone, so that bone's joint drives it.
+        for v in inner..mesh.vertex_count() {
+            assert!(skin.weight(v, 1) > 0.5, "{}: vertex {v}: {:?}", method.name(), skin.influences[v]);
+        }
+    }
 }

@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     skin_method: Option<String>,
     #[command(flatten)]
-    gvb: super::GvbArgs,
+    skinning_options: super::SkinningArgs,
     #[command(flatten)]
     learned: super::LearnedArgs,
     /// With --pred: also compare the predicted weights (the predictions must keep the GT mesh
@@ -94,8 +94,11 @@ pub fn run(args: Args) -> Result<()> {
     let Some(gt) = &args.gt else { bail!("--gt is required") };
     let gt = GroundTruth::open(gt, args.split.as_deref())?;
     let skeleton = args.method.as_deref().map(|m| skeleton_method(m, &args.learned.options())).transpose()?;
-    let skinning =
-        args.skin_method.as_deref().map(|m| skinning_method(m, &args.gvb.options())).transpose()?;
+    let skinning = args
+        .skin_method
+        .as_deref()
+        .map(|m| skinning_method(m, &args.skinning_options.options()))
+        .transpose()?;
     let source = match (&args.pred, &skeleton, &skinning) {
         (Some(dir), None, None) => EvalSource::Predictions(dir.clone()),
         (None, None, None) => bail!("say what to evaluate: --pred DIR, --method NAME or --skin-method NAME"),

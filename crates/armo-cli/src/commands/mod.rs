@@ -60,16 +60,31 @@ pub fn progress(len: usize, what: &str) -> ProgressBar {
     bar
 }
 
-/// GVB's options, shared by the commands that skin.
+/// The skinning methods' options, shared by the commands that skin.
 #[derive(clap::Args, Clone, Debug, Default)]
-pub struct GvbArgs {
+pub struct SkinningArgs {
+    /// auto: which separate parts follow one bone rigidly. auto: a part whose nearest-bone
+    /// area is mostly (--rigid-share) one joint's; on: every part, to its main joint; off: none
+    /// (smooth weights everywhere).
+    #[arg(long, value_parser = ["auto", "on", "off"])]
+    rigid_parts: Option<String>,
+    /// auto: the share of a part's area its main joint must hold to bind it rigidly (default 0.5).
+    #[arg(long)]
+    rigid_share: Option<f32>,
+    /// auto: the method for the parts that are not rigid (default bone-heat).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods().into_iter().skip(1)))]
+    smooth: Option<String>,
+    /// Bone heat's constant c of heat = c / distance² (default 3; Pinocchio's is 1): larger
+    /// keeps weights closer to their own bone.
+    #[arg(long)]
+    heat: Option<f32>,
     /// GVB voxel resolution (voxels along the longest side; default 128, Maya's 256).
     #[arg(long)]
     resolution: Option<usize>,
     /// GVB falloff α in [0, 1] (Maya's default 0.2): higher makes weights fall off faster.
     #[arg(long)]
     falloff: Option<f32>,
-    /// GVB influences kept per vertex (default 4; glTF engines read 4).
+    /// Influences kept per vertex by GVB and bone heat (default 4; glTF engines read 4).
     #[arg(long)]
     max_influences: Option<usize>,
 }
@@ -117,12 +132,16 @@ impl LearnedArgs {
     }
 }
 
-impl GvbArgs {
+impl SkinningArgs {
     pub fn options(&self) -> armo_pipeline::SkinningOptions {
         armo_pipeline::SkinningOptions {
             resolution: self.resolution,
             falloff: self.falloff,
             max_influences: self.max_influences,
+            heat: self.heat,
+            rigid_parts: self.rigid_parts.as_deref().map(|m| m.parse().expect("clap checked the value")),
+            rigid_share: self.rigid_share,
+            smooth: self.smooth.clone(),
         }
     }
 }

@@ -35,19 +35,21 @@ pub struct Args {
     /// level-set graph (no learning).
     #[arg(long, default_value = armo_pipeline::skeleton_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skeleton_methods()))]
     method: String,
-    /// How skin weights are computed. gvb: Geodesic Voxel Binding (what Maya does);
-    /// inverse-distance and nearest-bone are simpler baselines.
+    /// How skin weights are computed. auto: separate parts that one bone explains follow it
+    /// rigidly (as game models are skinned), the rest get bone heat; bone-heat: what Blender's
+    /// automatic weights and Pinocchio do, with no part left unweighted; gvb: Geodesic Voxel
+    /// Binding (the paper's, Maya's); inverse-distance and nearest-bone are simple baselines.
     #[arg(long, default_value = armo_pipeline::skinning_methods()[0], value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods()))]
     skinning: String,
     #[command(flatten)]
     learned: super::LearnedArgs,
     #[command(flatten)]
-    gvb: super::GvbArgs,
+    skinning_options: super::SkinningArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
     let skeleton = skeleton_method(&args.method, &args.learned.options())?;
-    let skinning = skinning_method(&args.skinning, &args.gvb.options())?;
+    let skinning = skinning_method(&args.skinning, &args.skinning_options.options())?;
     // Rigs `input` into `output` (already checked not to replace an input); returns the joints.
     let rig_file = |input: &Path, output: &Path| -> Result<usize> {
         let start = std::time::Instant::now();

@@ -1,5 +1,6 @@
 //! Rigged GLB writing, exactly as docs/protocol §5 says: one skinned mesh node at the scene root with an
-//! identity transform, joint nodes as a hierarchy of local translations, `inverseBindMatrices` =
+//! identity transform, joint nodes as a hierarchy of local translations and rotations (each
+//! joint's +Y along its bone, [`armo_core::Skeleton::bone_rotations`]), `inverseBindMatrices` =
 //! inverse of each joint's world bind matrix (under one plain `armature` node), `JOINTS_0` as u8/u16, `WEIGHTS_0` as float with
 //! the top four influences renormalised, `POSITION` min/max set.
 //!
@@ -243,13 +244,16 @@ fn skin_attributes(b: &mut BinBuilder, mesh: &armo_core::Mesh, rig: &Rig) -> Res
     Ok(attributes)
 }
 
-/// The joint nodes (numbered from 1, local translations, named uniquely), the plain `armature`
+/// The joint nodes (numbered from 1, local translations and rotations, named uniquely), the plain `armature`
 /// node above the roots and the skin; returns the armature's index once the mesh node is node 0.
 fn skeleton_nodes(b: &mut BinBuilder, skeleton: &armo_core::Skeleton) -> json::Index<json::Node> {
     let joint_count = skeleton.len();
-    // Joint worlds are pure translations, so each IBM is the opposite translation.
-    let ibm =
-        f32_bytes(skeleton.positions.iter().flat_map(|p| glam::Mat4::from_translation(-*p).to_cols_array()));
+    // Each joint's +Y points along its bone (Blender's importer reads bone directions so), and
+    // each IBM is the inverse of the joint's world bind matrix.
+    let rotations = skeleton.bone_rotations();
+    // Affine inverses keep the bottom row exactly (0, 0, 0, 1), which the validator checks.
+    let world = |j: usize| glam::Affine3A::from_rotation_translation(rotations[j], skeleton.positions[j]);
+    let ibm = f32_bytes((0..joint_count).flat_map(|j| glam::Mat4::from(world(j).inverse()).to_cols_array()));
     let ibm = b.accessor(&ibm, joint_count, C::F32, T::Mat4, None, None);
 
     // Engines and Blender address bones by name.
@@ -257,15 +261,19 @@ fn skeleton_nodes(b: &mut BinBuilder, skeleton: &armo_core::Skeleton) -> json::I
     let children = skeleton.children();
     let first_joint_node = 1u32;
     for j in 0..joint_count {
-        let local = match skeleton.parents[j] {
-            Some(p) => skeleton.positions[j] - skeleton.positions[p],
-            None => skeleton.positions[j],
+        let (translation, rotation) = match skeleton.parents[j] {
+            Some(p) => {
+                let to_parent = rotations[p].inverse();
+                (to_parent * (skeleton.positions[j] - skeleton.positions[p]), to_parent * rotations[j])
+            }
+            None => (skeleton.positions[j], rotations[j]),
         };
         let kids: Vec<json::Index<json::Node>> =
             children[j].iter().map(|&c| json::Index::new(first_joint_node + c as u32)).collect();
         b.root.push(json::Node {
             name: Some(names[j].clone()),
-            translation: Some(local.to_array()),
+            translation: Some(translation.to_array()),
+            rotation: Some(json::scene::UnitQuaternion(rotation.normalize().to_array())),
             children: (!kids.is_empty()).then_some(kids),
             ..Default::default()
         });
