@@ -160,12 +160,13 @@ impl Skeleton {
     /// chains do not twist. Requires a valid skeleton.
     pub fn bone_rotations(&self) -> Vec<Quat> {
         let children = self.children();
+        let order = self.topological_order();
         let mut descendants = vec![0usize; self.len()];
-        for &j in self.topological_order().iter().rev() {
+        for &j in order.iter().rev() {
             descendants[j] += children[j].iter().map(|&c| descendants[c] + 1).sum::<usize>();
         }
         let mut rotations = vec![Quat::IDENTITY; self.len()];
-        for j in self.topological_order() {
+        for j in order {
             let parent = self.parents[j].map_or(Quat::IDENTITY, |p| rotations[p]);
             let main_child =
                 children[j].iter().copied().max_by_key(|&c| (descendants[c], std::cmp::Reverse(c)));

@@ -23,6 +23,16 @@ impl Segment {
 /// 0.889, influence precision 42.6% → 62.1%; 0.25 and 0.5 score alike.
 pub const LEAF_TAIL: f32 = 0.25;
 
+/// The joint owning the segment nearest `p`; on a tie, the lowest joint (segments come in joint
+/// order from [`owned_segments`]). The rigid assignment of [`crate::NearestBone`].
+pub fn nearest_joint(p: Vec3, segments: &[Segment]) -> u32 {
+    segments
+        .iter()
+        .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+        .expect("a skeleton has segments")
+        .joint
+}
+
 /// The segments each joint owns: `j → child` for each child; a leaf owns a short bone past
 /// itself along its parent's direction ([`LEAF_TAIL`]), or its own point for a lone root.
 pub fn owned_segments(skeleton: &Skeleton) -> Vec<Segment> {

@@ -1,6 +1,6 @@
 use armo_core::{Influence, Mesh, Skeleton, Skin, top_k_of};
 
-use crate::{SkinningError, SkinningMethod, check, owned_segments};
+use crate::{SkinningError, SkinningMethod, check, nearest_joint, owned_segments};
 
 /// Weights ∝ 1/d² to each joint's nearest owned segment, top `k`, normalised. Straight-line
 /// distance: it bleeds across gaps (a hand near a thigh), which is what geodesics fix.
@@ -65,12 +65,11 @@ impl SkinningMethod for NearestBone {
 
     fn skin(&self, mesh: &Mesh, skeleton: &Skeleton) -> Result<Skin, SkinningError> {
         check(mesh, skeleton)?;
-        let influences = joint_distances(mesh, skeleton)
+        let segments = owned_segments(skeleton);
+        let influences = mesh
+            .positions
             .iter()
-            .map(|d| {
-                let j = (0..d.len()).min_by(|&a, &b| d[a].total_cmp(&d[b])).expect("joints exist");
-                vec![Influence { joint: j as u32, weight: 1.0 }]
-            })
+            .map(|&p| vec![Influence { joint: nearest_joint(p, &segments), weight: 1.0 }])
             .collect();
         Ok(Skin { influences })
     }

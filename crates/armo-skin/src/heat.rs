@@ -21,14 +21,15 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 use rayon::prelude::*;
 
-use crate::{Segment, SkinningError, SkinningMethod, check, owned_segments};
+use crate::{Segment, SkinningError, SkinningMethod, check, nearest_joint, owned_segments};
 
 #[derive(Clone, Debug)]
 pub struct BoneHeat {
     /// Heat constant `c` of `H = c / d²` (Pinocchio's is 1): larger keeps weights nearer
     /// their own bone, smaller spreads them. armo's 3, measured on the shared real models with
-    /// their GT skeletons, before ties were shared (bone heat alone, L1 / deformation): c = 1 0.851 / 5.10%, c = 3
-    /// 0.822 / 4.96%; as `auto`'s smooth method 0.572 / 3.50% against 0.557 / 3.44%.
+    /// their GT skeletons, before ties were shared (bone heat alone, L1 / deformation): c = 1
+    /// 0.851 / 5.10%, c = 3 0.822 / 4.96%; as `auto`'s smooth method 0.572 / 3.50% against
+    /// 0.557 / 3.44%.
     pub heat: f32,
     /// Influences kept per vertex (glTF and three.js read four).
     pub max_influences: usize,
@@ -96,7 +97,7 @@ impl SkinningMethod for BoneHeat {
                     .collect();
                 let kept = prune(top_k_of(&row, self.max_influences), self.prune);
                 if kept.is_empty() {
-                    vec![Influence { joint: nearest(welded.positions[v], &segments).joints[0], weight: 1.0 }]
+                    vec![Influence { joint: nearest_joint(welded.positions[v], &segments), weight: 1.0 }]
                 } else {
                     kept
                 }

@@ -15,7 +15,7 @@ use std::str::FromStr;
 use armo_core::{Influence, Mesh, Skeleton, Skin, Welded};
 use rayon::prelude::*;
 
-use crate::{Segment, SkinningError, SkinningMethod, check, owned_segments};
+use crate::{Segment, SkinningError, SkinningMethod, check, nearest_joint, owned_segments};
 
 /// Which parts are bound rigidly.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,13 +109,7 @@ const WHOLE_MODEL: f64 = 0.9;
 /// area. A part without triangles (loose vertices) votes with its vertices, one unit each.
 fn part_votes(welded: &Welded, segments: &[Segment], joints: usize) -> Vec<Vec<f64>> {
     let mut votes = vec![vec![0.0f64; joints]; welded.part_count];
-    let nearest_joint = |p: armo_core::Vec3| {
-        segments
-            .iter()
-            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
-            .expect("a skeleton has segments")
-            .joint as usize
-    };
+    let nearest_joint = |p| nearest_joint(p, segments) as usize;
     // The nearest-segment searches dominate; they run in parallel, the sums in triangle order.
     let triangle_votes: Vec<(usize, f64, [usize; 4])> = welded
         .triangles

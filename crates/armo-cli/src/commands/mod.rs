@@ -72,7 +72,7 @@ pub struct SkinningArgs {
     #[arg(long)]
     rigid_share: Option<f32>,
     /// auto: the method for the parts that are not rigid (default bone-heat).
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods().into_iter().skip(1)))]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(armo_pipeline::skinning_methods().into_iter().filter(|m| *m != "auto")))]
     smooth: Option<String>,
     /// Bone heat's constant c of heat = c / distance² (default 3; Pinocchio's is 1): larger
     /// keeps weights closer to their own bone.
