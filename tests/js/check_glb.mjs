@@ -1,13 +1,24 @@
 // Loads GLB files the way users do and prints one JSON line per file:
 //   {"file", "errors", "warnings", "messages", "skinnedMeshes", "bones", "vertices", "restError",
-//    "boneAxisError"}
-// errors/warnings come from Khronos gltf-validator; skinnedMeshes/bones/vertices from three.js
-// GLTFLoader (parsed in Node: armo's GLBs carry no textures, so no DOM is needed).
+//    "boneAxisError", "primitives", "texturedPrimitives", "uvPrimitives", "materials"}
+// errors/warnings come from Khronos gltf-validator; the rest from three.js GLTFLoader, parsed in
+// Node. skinnedMeshes and vertices count vertex sets: the primitives of one glTF mesh that share
+// their attributes (three.js makes one object each) are one mesh to a user.
 // Usage: node check_glb.mjs FILE.glb...
 import { readFileSync } from 'node:fs';
 import { validateBytes } from 'gltf-validator';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
-import { Vector3 } from 'three';
+import { Texture, TextureLoader, Vector3 } from 'three';
+
+// Node has no DOM to decode images: a texture loads as a 1×1 stand-in. What is checked is that
+// a file's textures resolve and bind to materials, not their pixels (the validator reads those).
+globalThis.self ??= globalThis;
+TextureLoader.prototype.load = function (url, onLoad) {
+  const texture = new Texture();
+  texture.image = { width: 1, height: 1 };
+  queueMicrotask(() => onLoad?.(texture));
+  return texture;
+};
 
 // restError: the largest distance, relative to the mesh's size, between a vertex as three.js
 // skins it in the bind pose and as stored: 0 when the inverse bind matrices match the joints.
@@ -44,19 +55,33 @@ function restAndAxes(mesh) {
 async function loadThree(bytes) {
   const buffer = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
   const gltf = await new GLTFLoader().parseAsync(buffer, '');
-  let skinnedMeshes = 0, bones = 0, vertices = 0, restError = 0, boneAxisError = 0;
+  let bones = 0, vertices = 0, restError = 0, boneAxisError = 0;
+  let primitives = 0, texturedPrimitives = 0, uvPrimitives = 0;
+  const skinnedSets = new Set(), vertexSets = new Set(), materials = new Set();
   gltf.scene.updateMatrixWorld(true);
   gltf.scene.traverse((o) => {
+    if (!o.isMesh) return;
+    const position = o.geometry.attributes.position;
     if (o.isSkinnedMesh) {
-      skinnedMeshes += 1;
       bones = Math.max(bones, o.skeleton.bones.length);
-      const r = restAndAxes(o);
-      restError = Math.max(restError, r.restError);
-      boneAxisError = Math.max(boneAxisError, r.boneAxisError);
+      if (!skinnedSets.has(position)) {
+        const r = restAndAxes(o);
+        restError = Math.max(restError, r.restError);
+        boneAxisError = Math.max(boneAxisError, r.boneAxisError);
+      }
+      skinnedSets.add(position);
     }
-    if (o.isMesh) vertices += o.geometry.attributes.position.count;
+    if (!vertexSets.has(position)) vertices += position.count;
+    vertexSets.add(position);
+    primitives += 1;
+    if (o.material?.map) texturedPrimitives += 1;
+    if (o.geometry.attributes.uv) uvPrimitives += 1;
+    if (o.material?.name) materials.add(o.material.name);
   });
-  return { skinnedMeshes, bones, vertices, restError, boneAxisError };
+  return {
+    skinnedMeshes: skinnedSets.size, bones, vertices, restError, boneAxisError,
+    primitives, texturedPrimitives, uvPrimitives, materials: [...materials].sort(),
+  };
 }
 
 for (const file of process.argv.slice(2)) {

@@ -4,6 +4,7 @@
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 
+mod appearance;
 pub mod lbs;
 mod mesh;
 mod model;
@@ -14,8 +15,10 @@ pub mod summary;
 mod union_find;
 mod weld;
 
+pub use appearance::{Appearance, Image};
 pub use glam::Vec3;
-pub use mesh::{Mesh, MeshError, bounds_of};
+pub use glam::{Vec2, Vec4};
+pub use mesh::{Mesh, MeshError, MeshGroup, bounds_of};
 pub use model::{LabelledModel, Model, ModelError, Rig};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLERANCE, top_k_of};

@@ -97,7 +97,19 @@ fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
         .collect();
     let reports = check_glbs_with_js(&files);
     assert_eq!(reports.len(), models.len());
-    for ((id, model), report) in models.iter().zip(&reports) {
+    // What the sources look like in three.js, to compare the looks with.
+    let manifest = shared_manifest();
+    let sources: Vec<PathBuf> = manifest.entries.iter().map(|e| manifest.path_of(e)).collect();
+    let source_reports = check_glbs_with_js(&sources);
+    let mut textured = 0;
+    for (((id, model), report), source) in models.iter().zip(&reports).zip(&source_reports) {
+        // Materials, textures and UVs survive: every source primitive's material is there, as
+        // many primitives are textured, and at least as many carry UVs (the primitives share
+        // one vertex set, so one without UVs in the source gets zeros).
+        assert_eq!(report["materials"], source["materials"], "{id}: materials");
+        assert_eq!(report["texturedPrimitives"], source["texturedPrimitives"], "{id}: textures");
+        assert!(report["uvPrimitives"].as_u64() >= source["uvPrimitives"].as_u64(), "{id}: UVs");
+        textured += (source["texturedPrimitives"].as_u64().unwrap() > 0) as usize;
         assert_eq!(report["errors"], 0, "{id}: {}", report["messages"]);
         assert_eq!(report["skinnedMeshes"], 1, "{id}: {report}");
         assert_eq!(report["bones"], model.skeleton().unwrap().len(), "{id}");
@@ -107,4 +119,5 @@ fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
         assert!(report["restError"].as_f64().unwrap() < 1e-4, "{id}: {report}");
         assert!(report["boneAxisError"].as_f64().unwrap() < 1e-3, "{id}: {report}");
     }
+    assert!(textured >= 2, "the shared set has textured models (khronos_fox, godot_robot)");
 }

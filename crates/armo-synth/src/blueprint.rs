@@ -49,6 +49,19 @@ impl Shape {
         }
     }
 
+    /// The solid's volume (a capsule's radius taken as the mean of its ends).
+    pub fn volume(&self) -> f32 {
+        use std::f32::consts::PI;
+        match *self {
+            Shape::Capsule { a, b, ra, rb } => {
+                let r = 0.5 * (ra + rb);
+                PI * r * r * a.distance(b) + 4.0 / 3.0 * PI * r * r * r
+            }
+            Shape::Ellipsoid { radii, .. } => 4.0 / 3.0 * PI * radii.x * radii.y * radii.z,
+            Shape::RoundBox { half, .. } => 8.0 * half.x * half.y * half.z,
+        }
+    }
+
     /// An axis-aligned box containing the shape.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         match *self {

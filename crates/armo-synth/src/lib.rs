@@ -6,13 +6,20 @@
 //! vertex's weight for a joint is that joint's share of the soft minimum, so they are smooth
 //! across joints, exact for the shape, and deform it the way it was built.
 //!
+//! Three styles dress the same blueprint ([`Style`]): smooth (above), low-poly box-built (one
+//! flat-shaded prism per part, skinned rigidly) and faceted (the smooth surface simplified to a
+//! few hundred triangles, flat-shaded). [`RigDensity::Sparse`] thins the builders' rigs to the
+//! joint counts real rigs have, now and then with a helper joint that moves nothing.
+//!
 //! [`generate`] makes one sample from (category, seed); [`SampleStream`] streams samples with
 //! categories balanced, for training without touching disk.
 
 mod blueprint;
 mod categories;
+mod faceted;
 mod lowpoly;
 mod mesher;
+mod sparse;
 
 use armo_core::{LabelledModel, Model, Rig};
 use rand::rngs::StdRng;
@@ -74,17 +81,21 @@ pub enum Style {
     Smooth,
     /// Game-style box-built parts: one flat-shaded prism per part, unwelded, skinned rigidly.
     Lowpoly,
-    /// Each sample one or the other, low-poly with probability [`SynthConfig::lowpoly_share`].
+    /// The smooth surface simplified to [`SynthConfig::faceted_triangles`], flat-shaded with
+    /// split vertices, its blended weights carried over.
+    Faceted,
+    /// Each sample one of the three, drawn by [`SynthConfig::mix`].
     Mix,
 }
 
 impl Style {
-    pub const ALL: [Style; 3] = [Style::Smooth, Style::Lowpoly, Style::Mix];
+    pub const ALL: [Style; 4] = [Style::Smooth, Style::Lowpoly, Style::Faceted, Style::Mix];
 
     pub fn as_str(self) -> &'static str {
         match self {
             Style::Smooth => "smooth",
             Style::Lowpoly => "lowpoly",
+            Style::Faceted => "faceted",
             Style::Mix => "mix",
         }
     }
@@ -94,24 +105,125 @@ impl Style {
     }
 }
 
+/// How likely each concrete style is in a [`Style::Mix`] (need not sum to 1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StyleWeights {
+    pub smooth: f64,
+    pub lowpoly: f64,
+    pub faceted: f64,
+}
+
+impl StyleWeights {
+    /// Low-poly with probability `share`, else smooth: the mix of runs before faceted existed.
+    pub fn two_way(lowpoly_share: f64) -> Self {
+        Self { smooth: 1.0 - lowpoly_share, lowpoly: lowpoly_share, faceted: 0.0 }
+    }
+
+    /// The default mix of `category`, chosen so that each category's median triangle count is
+    /// near the real rigged models' (docs/RESULTS.md, "Generator styles"): real complex characters
+    /// are mid-poly meshes, most other real models box-built game assets of a few hundred.
+    pub fn default_for(category: Category) -> Self {
+        let (smooth, lowpoly, faceted) = match category {
+            Category::ComplexCharacter => (0.6, 0.1, 0.3),
+            Category::Other | Category::Plant => (0.15, 0.45, 0.4),
+            _ => (0.1, 0.6, 0.3),
+        };
+        Self { smooth, lowpoly, faceted }
+    }
+
+    /// Whether these weights can draw a style: finite, non-negative, not all zero.
+    pub fn is_valid(&self) -> bool {
+        let w = [self.smooth, self.lowpoly, self.faceted];
+        w.iter().all(|w| w.is_finite() && *w >= 0.0) && w.iter().sum::<f64>() > 0.0
+    }
+
+    fn draw(&self, rng: &mut StdRng) -> Style {
+        let total = self.smooth + self.lowpoly + self.faceted;
+        let x = rng.random_range(0.0..total);
+        if x < self.smooth {
+            Style::Smooth
+        } else if x < self.smooth + self.lowpoly {
+            Style::Lowpoly
+        } else {
+            Style::Faceted
+        }
+    }
+}
+
+/// Which weights a [`Style::Mix`] draws by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StyleMix {
+    /// [`StyleWeights::default_for`] the sample's category.
+    PerCategory,
+    /// The same weights for every category.
+    Same(StyleWeights),
+}
+
+/// How many joints a generated rig has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RigDensity {
+    /// The builders' full rigs (fingers, multi-joint legs and tails), a random 0–30% of minor
+    /// joints dropped: the rigs of every run before sparse rigs existed.
+    Dense,
+    /// Thinned to a joint count drawn around the real rigs' median of the category, the joints
+    /// that move the least volume dropped first (so legs keep their hip, tails shorten, fingers
+    /// go), and one rig in ten gets a helper joint that moves nothing, as real rigs have.
+    Sparse,
+}
+
+impl RigDensity {
+    pub const ALL: [RigDensity; 2] = [RigDensity::Dense, RigDensity::Sparse];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RigDensity::Dense => "dense",
+            RigDensity::Sparse => "sparse",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<RigDensity> {
+        RigDensity::ALL.into_iter().find(|d| d.as_str() == name)
+    }
+}
+
 /// Generator settings.
 #[derive(Clone, Debug)]
 pub struct SynthConfig {
     /// Surface-nets cells along the longest side are drawn from this range (sets the triangle
-    /// count: about 1k to 40k).
+    /// count of smooth shapes: about 1k to 40k).
     pub resolution: (usize, usize),
     /// Joints are capped here (docs/protocol §4: at most 100).
     pub max_joints: usize,
     pub style: Style,
-    /// With [`Style::Mix`], the share of low-poly samples.
-    pub lowpoly_share: f64,
+    /// With [`Style::Mix`], how the style is drawn.
+    pub mix: StyleMix,
+    pub rigs: RigDensity,
+    /// Faceted shapes have a triangle count drawn log-uniformly from this range.
+    pub faceted_triangles: (usize, usize),
 }
 
 impl Default for SynthConfig {
-    /// Smooth, so that the generated data every run so far trained on stays the same; the
-    /// mix is chosen per use (`armo synth --style mix`).
+    /// The data that looks most like real rigged models: every style mixed per category, sparse
+    /// rigs. Runs made before these existed name the old settings in their configs
+    /// ([`SynthConfig::dense_smooth`]).
     fn default() -> Self {
-        Self { resolution: (44, 100), max_joints: 100, style: Style::Smooth, lowpoly_share: 0.5 }
+        Self {
+            resolution: (44, 100),
+            max_joints: 100,
+            style: Style::Mix,
+            mix: StyleMix::PerCategory,
+            rigs: RigDensity::Sparse,
+            faceted_triangles: (200, 3000),
+        }
+    }
+}
+
+impl SynthConfig {
+    /// Smooth shapes with the builders' dense rigs: the generator before issue #14.
+    pub fn dense_smooth() -> Self {
+        Self { style: Style::Smooth, rigs: RigDensity::Dense, ..Self::default() }
     }
 }
 
@@ -122,7 +234,7 @@ pub struct Sample {
     pub category: Category,
     /// What the builder made (e.g. "octopus", "tree").
     pub kind: &'static str,
-    /// How it was meshed: [`Style::Smooth`] or [`Style::Lowpoly`].
+    /// How it was meshed: never [`Style::Mix`].
     pub style: Style,
     pub model: Model,
 }
@@ -142,16 +254,20 @@ impl Sample {
 /// The sample of `category` for `seed`: the same inputs always give the same sample.
 pub fn generate(category: Category, seed: u64, config: &SynthConfig) -> Sample {
     let mut rng = sample_rng(category, seed);
-    let (kind, blueprint) = categories::build(category, &mut rng, config.max_joints);
+    let (kind, blueprint) = categories::build(category, &mut rng, config);
     // Drawn after the builder, so a sample's skeleton does not depend on its style.
-    let style = match config.style {
-        Style::Mix if rng.random_bool(config.lowpoly_share.clamp(0.0, 1.0)) => Style::Lowpoly,
-        Style::Mix => Style::Smooth,
-        style => style,
+    let style = match (config.style, config.mix) {
+        (Style::Mix, StyleMix::PerCategory) => StyleWeights::default_for(category).draw(&mut rng),
+        (Style::Mix, StyleMix::Same(weights)) => weights.draw(&mut rng),
+        (style, _) => style,
     };
     let (mesh, skin) = match style {
-        Style::Lowpoly => lowpoly::mesh(&blueprint, &mut rng),
-        _ => mesher::mesh(&blueprint, &mut rng, config),
+        Style::Lowpoly => lowpoly::mesh(&blueprint, &mut rng, config.rigs == RigDensity::Sparse),
+        Style::Faceted => {
+            let (smooth, skin) = mesher::mesh(&blueprint, &mut rng, config);
+            faceted::simplify(&smooth, &skin, config.faceted_triangles, &mut rng)
+        }
+        Style::Smooth | Style::Mix => mesher::mesh(&blueprint, &mut rng, config),
     };
     let skeleton = blueprint.skeleton();
     Sample {
@@ -177,7 +293,7 @@ pub struct SkeletonSample {
 /// after), without meshing: thousands a second, for training the skeleton auto-encoder.
 pub fn generate_skeleton(category: Category, seed: u64, config: &SynthConfig) -> SkeletonSample {
     let mut rng = sample_rng(category, seed);
-    let (kind, blueprint) = categories::build(category, &mut rng, config.max_joints);
+    let (kind, blueprint) = categories::build(category, &mut rng, config);
     let bounds = mesher::union_bounds(&blueprint.parts.iter().collect::<Vec<_>>());
     SkeletonSample { category, kind, skeleton: blueprint.skeleton(), bounds }
 }

@@ -2,23 +2,26 @@
 //! every part of the blueprint becomes one closed prism (a cuboid, or 6 or 8 sides) aligned with
 //! its bone and a little longer than it, so neighbouring parts overlap without being welded;
 //! faces are flat-shaded with split vertices as game exports have; each part is skinned rigidly
-//! to the joint that owns it. Ellipsoids and boxes become cuboids of their extents.
+//! to the joint that owns it. Ellipsoids and boxes become cuboids of their extents. With sparse
+//! rigs, a joint's capsules that continue one another become one prism (a leg whose knee and
+//! ankle were dropped is one box, as in game models).
 
 use armo_core::{Influence, Mesh, Skin, Vec3};
 use glam::Quat;
 use rand::RngExt;
 use rand::rngs::StdRng;
 
-use crate::{Blueprint, Shape};
+use crate::{Blueprint, Part, Shape};
 
-pub(crate) fn mesh(blueprint: &Blueprint, rng: &mut StdRng) -> (Mesh, Skin) {
+pub(crate) fn mesh(blueprint: &Blueprint, rng: &mut StdRng, merge_chains: bool) -> (Mesh, Skin) {
     // One cross-section for the whole model, as an artist's style is consistent.
     let sides = [4, 4, 4, 6, 8][rng.random_range(0..5)];
     // Bone prisms reach past their joints by this share of their radius.
     let overlap = rng.random_range(0.3..1.0);
     let mut mesh = Mesh { normals: Some(Vec::new()), ..Mesh::default() };
     let mut influences = Vec::new();
-    for part in &blueprint.parts {
+    let parts = if merge_chains { merged_chains(&blueprint.parts) } else { blueprint.parts.clone() };
+    for part in &parts {
         let prism = match part.shape {
             Shape::Capsule { a, b, ra, rb } => {
                 let axis = (b - a).normalize_or(Vec3::Y);
@@ -41,6 +44,37 @@ pub(crate) fn mesh(blueprint: &Blueprint, rng: &mut StdRng) -> (Mesh, Skin) {
         );
     }
     (mesh, Skin { influences })
+}
+
+/// `parts` with each run of capsules that one joint owns, end to start, joined into one capsule
+/// from the run's first start to its last end. Builders add a limb's capsules in order, so a
+/// run is met at its start.
+fn merged_chains(parts: &[Part]) -> Vec<Part> {
+    let mut used = vec![false; parts.len()];
+    let mut out = Vec::with_capacity(parts.len());
+    for i in 0..parts.len() {
+        if used[i] {
+            continue;
+        }
+        used[i] = true;
+        let Shape::Capsule { a, b: mut end, ra, rb: mut end_radius } = parts[i].shape else {
+            out.push(parts[i]);
+            continue;
+        };
+        let continues = |k: usize, end: Vec3| {
+            parts[k].owner == parts[i].owner
+                && parts[k].separate == parts[i].separate
+                && matches!(parts[k].shape, Shape::Capsule { a, .. } if a == end)
+        };
+        while let Some(k) = (0..parts.len()).find(|&k| !used[k] && continues(k, end)) {
+            used[k] = true;
+            if let Shape::Capsule { b, rb, .. } = parts[k].shape {
+                (end, end_radius) = (b, rb);
+            }
+        }
+        out.push(Part { shape: Shape::Capsule { a, b: end, ra, rb: end_radius }, ..parts[i] });
+    }
+    out
 }
 
 /// A closed prism from `a` to `b` whose cross-section is a regular `sides`-gon scaled by the

@@ -3,13 +3,13 @@
 use std::collections::BTreeSet;
 
 use armo_geom::VoxelGrid;
-use armo_synth::{Category, SampleStream, Style, SynthConfig, generate};
+use armo_synth::{Category, RigDensity, SampleStream, Style, StyleMix, StyleWeights, SynthConfig, generate};
 
 const SEEDS: u64 = 12;
 
 #[test]
 fn every_category_makes_valid_single_rooted_rigs_with_joints_inside() {
-    let config = SynthConfig::default();
+    let config = SynthConfig::dense_smooth();
     for category in Category::ALL {
         let (mut inside, mut total) = (0usize, 0usize);
         let mut joint_counts = BTreeSet::new();
@@ -57,7 +57,7 @@ fn every_category_makes_valid_single_rooted_rigs_with_joints_inside() {
 
 #[test]
 fn joint_counts_span_the_range_and_kinds_vary() {
-    let config = SynthConfig::default();
+    let config = SynthConfig::dense_smooth();
     let samples: Vec<_> = SampleStream::new(Category::ALL.to_vec(), 0, config).take(160).collect();
     let counts: Vec<usize> = samples.iter().map(|s| s.model.skeleton().unwrap().len()).collect();
     assert!(*counts.iter().min().unwrap() <= 12, "{counts:?}");
@@ -85,7 +85,7 @@ fn exported_samples_pass_gltf_validator() {
     let dir = tempfile::tempdir().unwrap();
     let mut files = Vec::new();
     for (k, category) in Category::ALL.into_iter().enumerate() {
-        for (seed, style) in [(0, Style::Smooth), (1, Style::Smooth), (2, Style::Lowpoly)] {
+        for (seed, style) in [(0, Style::Smooth), (1, Style::Lowpoly), (2, Style::Faceted), (3, Style::Mix)] {
             let config = SynthConfig { style, ..SynthConfig::default() };
             let sample = generate(category, seed + 100 * k as u64, &config);
             let path = dir.path().join(format!("{}_{}.glb", sample.id, style.as_str()));
@@ -101,7 +101,7 @@ fn exported_samples_pass_gltf_validator() {
 
 #[test]
 fn lowpoly_style_is_box_built_rigid_and_deterministic_in_every_category() {
-    let config = SynthConfig { style: Style::Lowpoly, ..SynthConfig::default() };
+    let config = SynthConfig { style: Style::Lowpoly, rigs: RigDensity::Dense, ..SynthConfig::default() };
     for category in Category::ALL {
         let mut triangles = Vec::new();
         for seed in 0..SEEDS {
@@ -130,9 +130,100 @@ fn lowpoly_style_is_box_built_rigid_and_deterministic_in_every_category() {
 }
 
 #[test]
-fn mix_style_gives_both_styles() {
-    let config = SynthConfig { style: Style::Mix, ..SynthConfig::default() };
+fn mix_style_gives_every_style_and_its_weights_are_obeyed() {
+    let config = SynthConfig::default();
     let styles: BTreeSet<&str> =
-        SampleStream::new(Category::ALL.to_vec(), 0, config).take(24).map(|s| s.style.as_str()).collect();
-    assert_eq!(styles.len(), 2, "{styles:?}");
+        SampleStream::new(Category::ALL.to_vec(), 0, config).take(48).map(|s| s.style.as_str()).collect();
+    assert_eq!(styles, BTreeSet::from(["faceted", "lowpoly", "smooth"]));
+    let only_faceted = StyleWeights { smooth: 0.0, lowpoly: 0.0, faceted: 1.0 };
+    let config = SynthConfig { mix: StyleMix::Same(only_faceted), ..SynthConfig::default() };
+    assert!(SampleStream::new(Category::ALL.to_vec(), 0, config).take(16).all(|s| s.style == Style::Faceted));
+}
+
+#[test]
+fn faceted_style_is_flat_mid_poly_and_keeps_the_smooth_weights_in_every_category() {
+    let config = SynthConfig { style: Style::Faceted, ..SynthConfig::default() };
+    for category in Category::ALL {
+        let mut blended = 0;
+        for seed in 0..4 {
+            let sample = generate(category, seed, &config);
+            let model = &sample.model;
+            model.validate().unwrap_or_else(|e| panic!("{}: {e}", sample.id));
+            assert_eq!(sample.style, Style::Faceted);
+            let t = model.mesh.triangles.len();
+            assert!((100..=3000).contains(&t), "{}: {t} triangles", sample.id);
+            // Flat: three vertices of its own per triangle.
+            assert_eq!(model.mesh.vertex_count(), 3 * t, "{}", sample.id);
+            let rig = model.rig.as_ref().unwrap();
+            assert_eq!(rig.skin.unweighted_count(), 0, "{}", sample.id);
+            blended += rig.skin.influences.iter().any(|l| l.len() > 1) as usize;
+            assert_eq!(generate(category, seed, &config).model, *model, "{}: deterministic", sample.id);
+        }
+        // Blended weights survive (a sample thinned to one weighted joint is rigid).
+        assert!(blended >= 2, "{}: {blended} of 4 samples blend joints", category.as_str());
+    }
+}
+
+/// Medians of a category's counts.
+fn median(mut values: Vec<usize>) -> usize {
+    values.sort_unstable();
+    values[values.len() / 2]
+}
+
+#[test]
+fn the_default_data_is_within_a_factor_of_two_of_the_real_models_medians_in_every_category() {
+    let manifest = armo_testkit::shared_manifest();
+    let config = SynthConfig::default();
+    for category in Category::ALL {
+        let real: Vec<_> = manifest.entries.iter().filter(|e| e.category == category.as_str()).collect();
+        let real_joints = median(real.iter().map(|e| e.joints).collect()) as f64;
+        let real_triangles = median(real.iter().map(|e| e.triangles).collect()) as f64;
+        let samples: Vec<_> = (0..48).map(|seed| generate(category, seed, &config)).collect();
+        for s in &samples {
+            s.model.validate().unwrap_or_else(|e| panic!("{}: {e}", s.id));
+            let rig = s.model.rig.as_ref().unwrap();
+            assert_eq!(rig.skeleton.roots().len(), 1, "{}", s.id);
+            assert_eq!(rig.skin.unweighted_count(), 0, "{}", s.id);
+        }
+        let joints = median(samples.iter().map(|s| s.model.skeleton().unwrap().len()).collect()) as f64;
+        let triangles = median(samples.iter().map(|s| s.model.mesh.triangles.len()).collect()) as f64;
+        let name = category.as_str();
+        assert!(
+            (0.5..=2.0).contains(&(joints / real_joints)),
+            "{name}: {joints} joints vs real {real_joints}"
+        );
+        assert!(
+            (0.5..=2.0).contains(&(triangles / real_triangles)),
+            "{name}: {triangles} triangles vs real {real_triangles}"
+        );
+    }
+}
+
+#[test]
+fn sparse_rigs_are_thinner_than_dense_and_symmetric_creatures_stay_symmetric() {
+    let dense = SynthConfig::dense_smooth();
+    let sparse = SynthConfig { rigs: RigDensity::Sparse, ..dense.clone() };
+    let count = |config: &SynthConfig| -> usize {
+        (0..24).map(|seed| armo_synth::generate_skeleton(Category::Animal, seed, config).skeleton.len()).sum()
+    };
+    assert!(count(&sparse) * 2 < count(&dense), "sparse {} vs dense {}", count(&sparse), count(&dense));
+    // Quadrupeds and birds are built mirror-symmetric, their sides named "-1" and "1" (ear-1,
+    // ear1); thinning drops mirrored joints in pairs.
+    let mut helpers = 0;
+    for category in [Category::Animal, Category::Bird] {
+        for seed in 0..32 {
+            let s = armo_synth::generate_skeleton(category, seed, &sparse).skeleton;
+            helpers += s.names.iter().filter(|n| *n == "master" || *n == "ik_target").count();
+            for name in s.names.iter().filter(|n| n.contains("-1")) {
+                let other = name.replacen("-1", "1", 1);
+                assert!(
+                    s.names.contains(&other),
+                    "{}/{seed}: {name} without {other}: {:?}",
+                    category.as_str(),
+                    s.names
+                );
+            }
+        }
+    }
+    assert!((1..=20).contains(&helpers), "{helpers} helper joints in 64 rigs");
 }

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use armo_nn::ArAeConfig;
+use armo_synth::RigDensity;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
@@ -36,10 +37,19 @@ pub struct DataConfig {
     /// 2/256 ≈ 0.0078). 0 = off.
     #[serde(default)]
     pub joint_jitter: f32,
+    /// Generated skeletons' density; configs written before sparse rigs existed trained on
+    /// dense ones, so that is what an absent field means.
+    #[serde(default = "dense_rigs")]
+    pub rigs: RigDensity,
 }
 
 fn one() -> u64 {
     1
+}
+
+/// What a config that names no rig density trained on.
+pub(crate) fn dense_rigs() -> RigDensity {
+    RigDensity::Dense
 }
 
 /// Optimiser, schedule and bookkeeping.

@@ -16,7 +16,7 @@ use armo_nn::{
     ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, DirectConfig,
     DirectRigger, Example, LatentStats, ORDERING, PointCloud, SamplerOptions, Schedule,
 };
-use armo_synth::{Category, Style, SynthConfig, generate};
+use armo_synth::{Category, RigDensity, Style, StyleMix, StyleWeights, SynthConfig, generate};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -43,8 +43,17 @@ pub struct RigDataConfig {
     /// Examples with more joints are skipped (≤ the ArAE's `max_joints`).
     pub max_joints: usize,
     pub mirror_probability: f64,
-    /// Generated shapes: the share of the low-poly style (the rest smooth).
-    pub lowpoly_share: f64,
+    /// Generated shapes, the runs before faceted shapes existed: the share of the low-poly style
+    /// (the rest smooth). Give this or `style_mix`; neither means each category's default mix
+    /// ([`StyleWeights::default_for`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpoly_share: Option<f64>,
+    /// Generated shapes: the same style weights for every category.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub style_mix: Option<StyleWeights>,
+    /// Generated rigs' density (absent: dense, as the runs before sparse rigs).
+    #[serde(default = "crate::config::dense_rigs")]
+    pub rigs: RigDensity,
     /// Examples the latent statistics are measured on when the run starts.
     pub stats_examples: usize,
     /// Generated smooth shapes: surface-nets cells along the longest side, drawn from this range.
@@ -81,11 +90,18 @@ impl RigRunConfig {
 
 /// The rules both rigger configs' data and train sections meet.
 fn check_data(d: &RigDataConfig, t: &TrainConfig) -> Result<(), String> {
-    if ![d.real_fraction, d.pose_probability, d.mirror_probability, d.lowpoly_share]
+    if ![d.real_fraction, d.pose_probability, d.mirror_probability, d.lowpoly_share.unwrap_or(0.0)]
         .iter()
         .all(|p| (0.0..=1.0).contains(p))
     {
         return Err("data: probabilities must be in [0, 1]".into());
+    }
+    match (d.lowpoly_share, d.style_mix) {
+        (Some(_), Some(_)) => return Err("data: give lowpoly_share or style_mix, not both".into()),
+        (None, Some(w)) if !w.is_valid() => {
+            return Err("data: style_mix weights must be finite, non-negative and not all zero".into());
+        }
+        _ => {}
     }
     if t.steps == 0 || t.batch_size == 0 || t.parallel_shards == 0 || d.stats_examples == 0 {
         return Err("steps, batch_size, parallel_shards and stats_examples must be positive".into());
@@ -120,11 +136,18 @@ impl RigTrainingSet {
         quantizer: armo_tokens::Quantizer,
         real: Vec<LabelledModel>,
     ) -> Self {
+        let mix = match (config.lowpoly_share, config.style_mix) {
+            (Some(share), _) => StyleMix::Same(StyleWeights::two_way(share)),
+            (None, Some(weights)) => StyleMix::Same(weights),
+            (None, None) => StyleMix::PerCategory,
+        };
         let synth = SynthConfig {
             max_joints: config.max_joints,
             style: Style::Mix,
-            lowpoly_share: config.lowpoly_share,
+            mix,
+            rigs: config.rigs,
             resolution: config.synth_resolution,
+            ..SynthConfig::default()
         };
         Self { config, synth, points, quantizer, real: by_category(real) }
     }

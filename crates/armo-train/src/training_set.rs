@@ -34,7 +34,9 @@ impl TrainingSet {
         ordering: Ordering,
         real: Vec<LabelledModel>,
     ) -> Self {
-        let synth = SynthConfig { max_joints: config.max_joints, ..SynthConfig::default() };
+        // Skeletons only: the style does not matter.
+        let synth =
+            SynthConfig { max_joints: config.max_joints, rigs: config.rigs, ..SynthConfig::default() };
         Self { config, synth, ordering, quantizer, real: by_category(real) }
     }
 
@@ -190,7 +192,7 @@ pub fn posed_in_model_space(model: &Model, pose: Option<f32>, rng: &mut StdRng) 
     let mesh = Mesh {
         positions: space.apply_all(&positions),
         triangles: model.mesh.triangles.clone(),
-        normals: None,
+        ..Mesh::default()
     };
     Some((mesh, in_space(&skeleton, space)))
 }
@@ -237,6 +239,7 @@ mod tests {
             axis_shrink,
             mirror_probability,
             joint_jitter,
+            rigs: armo_synth::RigDensity::Dense,
         };
         TrainingSet::new(config, Quantizer::default(), Ordering::default(), Vec::new())
     }
@@ -244,7 +247,7 @@ mod tests {
     #[test]
     fn shape_augmentation_keeps_the_tree_inside_model_space() {
         let mut rng = StdRng::seed_from_u64(5);
-        let rest = synth_skeleton(Category::Animal, 3, &SynthConfig::default(), None, &mut rng).unwrap();
+        let rest = synth_skeleton(Category::Animal, 3, &SynthConfig::dense_smooth(), None, &mut rng).unwrap();
         let off = data(0.0, 0.0, 0.0).augment_shape(rest.clone(), &mut rng);
         assert_eq!(off, rest, "all off: unchanged");
         let on = data(0.4, 1.0, 0.01);

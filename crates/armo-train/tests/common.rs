@@ -19,6 +19,7 @@ pub fn tiny_run(steps: u64) -> RunConfig {
             axis_shrink: 0.3,
             mirror_probability: 0.5,
             joint_jitter: 0.005,
+            rigs: armo_synth::RigDensity::Dense,
         },
         train: TrainConfig {
             seed: 7,

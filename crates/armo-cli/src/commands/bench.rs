@@ -22,9 +22,12 @@ enum What {
         count: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Generator style.
-        #[arg(long, default_value = armo_synth::Style::Smooth.as_str(), value_parser = clap::builder::PossibleValuesParser::new(armo_synth::Style::ALL.map(armo_synth::Style::as_str)))]
+        /// Generator style (as `armo synth --style`).
+        #[arg(long, default_value = armo_synth::Style::Mix.as_str(), value_parser = clap::builder::PossibleValuesParser::new(armo_synth::Style::ALL.map(armo_synth::Style::as_str)))]
         style: String,
+        /// Rig density (as `armo synth --rigs`).
+        #[arg(long, default_value = armo_synth::RigDensity::Sparse.as_str(), value_parser = clap::builder::PossibleValuesParser::new(armo_synth::RigDensity::ALL.map(armo_synth::RigDensity::as_str)))]
+        rigs: String,
         /// Also print the same statistics for the real models of this folder (manifest.csv).
         #[arg(long)]
         real: Option<std::path::PathBuf>,
@@ -83,7 +86,7 @@ enum What {
 
 pub fn run(args: Args) -> Result<()> {
     match args.what {
-        What::Synth { count, seed, style, real } => synth(count, seed, &style, real.as_deref()),
+        What::Synth { count, seed, style, rigs, real } => synth(count, seed, &style, &rigs, real.as_deref()),
         What::Model { config, batch, joints, steps, shards, json } => {
             let run = armo_train::RunConfig::load(&config)?;
             anyhow::ensure!(
@@ -233,12 +236,13 @@ fn rig(
     Ok(())
 }
 
-fn synth(count: usize, seed: u64, style: &str, real: Option<&std::path::Path>) -> Result<()> {
-    use armo_synth::{Category, SampleStream, Style, SynthConfig};
+fn synth(count: usize, seed: u64, style: &str, rigs: &str, real: Option<&std::path::Path>) -> Result<()> {
+    use armo_synth::{Category, RigDensity, SampleStream, Style, SynthConfig};
     use rayon::prelude::*;
 
     let style = Style::parse(style).ok_or_else(|| anyhow::anyhow!("unknown style {style:?}"))?;
-    let config = SynthConfig { style, ..SynthConfig::default() };
+    let rigs = RigDensity::parse(rigs).ok_or_else(|| anyhow::anyhow!("unknown rig density {rigs:?}"))?;
+    let config = SynthConfig { style, rigs, ..SynthConfig::default() };
     let start = Instant::now();
     // Seeds are split over the threads; each stream is class-balanced on its own.
     let threads = rayon::current_num_threads().max(1);

@@ -2,7 +2,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
 use armo_io::manifest::{Manifest, ManifestEntry};
-use armo_synth::{Category, Style, SynthConfig, generate, stream_position};
+use armo_synth::{
+    Category, RigDensity, Style, StyleMix, StyleWeights, SynthConfig, generate, stream_position,
+};
 use rayon::prelude::*;
 
 /// Generate procedural rigged shapes (mesh, skeleton, exact skin weights) for training and tests.
@@ -13,6 +15,8 @@ use rayon::prelude::*;
 ///   armo synth --category all --count 80 --seed 1 --out synth/
 ///   armo synth --category bird --count 10 --out birds/
 ///   armo synth --style lowpoly --count 16 --out mobs/      (box-built game style)
+///   armo synth --style smooth --rigs dense --out organic/  (the generator before issue #14)
+///   armo synth --mix 0,1,1 --out games/                    (low-poly and faceted, half each)
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -32,13 +36,21 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// smooth: welded organic surfaces with blended weights; lowpoly: box-built, flat-shaded,
-    /// unwelded parts skinned rigidly, as game models are; mix: each model one or the other
-    /// (--lowpoly-share of them low-poly).
-    #[arg(long, default_value = Style::Smooth.as_str(), value_parser = clap::builder::PossibleValuesParser::new(Style::ALL.map(Style::as_str)))]
+    /// unwelded parts skinned rigidly, as game models are; faceted: the smooth surface
+    /// simplified to 200–3,000 flat-shaded triangles; mix: each model one of the three, drawn
+    /// per category so that triangle counts look like real rigged models' (complex characters
+    /// 60% smooth / 10% low-poly / 30% faceted; plants and other 15/45/40; the rest 10/60/30).
+    #[arg(long, default_value = Style::Mix.as_str(), value_parser = clap::builder::PossibleValuesParser::new(Style::ALL.map(Style::as_str)))]
     style: String,
-    /// With --style mix, the share of low-poly models.
-    #[arg(long, default_value_t = 0.5)]
-    lowpoly_share: f64,
+    /// With --style mix, weights SMOOTH,LOWPOLY,FACETED for every category instead of the
+    /// per-category default (e.g. 1,1,0: smooth or low-poly, half each).
+    #[arg(long, value_name = "S,L,F")]
+    mix: Option<String>,
+    /// sparse: joint counts drawn around the real rigs' median per category (one joint per leg,
+    /// short tails, few fingers; one rig in ten with a helper joint that moves nothing); dense:
+    /// the builders' full rigs.
+    #[arg(long, default_value = RigDensity::Sparse.as_str(), value_parser = clap::builder::PossibleValuesParser::new(RigDensity::ALL.map(RigDensity::as_str)))]
+    rigs: String,
     /// glb: one file per model plus manifest.csv. parquet: shards of up to 1000 models,
     /// DIR/synth-00000.parquet, … (schema in the armo-dataset crate), for training at scale.
     #[arg(long, default_value = "glb", value_parser = ["glb", "parquet"])]
@@ -46,6 +58,23 @@ pub struct Args {
 }
 
 const SHARD: usize = 1000;
+
+/// `--mix S,L,F`: three non-negative weights, not all zero.
+fn parse_mix(text: &str) -> Result<StyleWeights> {
+    let parts: Vec<f64> = text
+        .split(',')
+        .map(|w| w.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow!("--mix {text:?}: expected three numbers SMOOTH,LOWPOLY,FACETED"))?;
+    let [smooth, lowpoly, faceted] = parts[..] else {
+        bail!("--mix {text:?}: expected three numbers SMOOTH,LOWPOLY,FACETED");
+    };
+    let weights = StyleWeights { smooth, lowpoly, faceted };
+    if !weights.is_valid() {
+        bail!("--mix {text:?}: weights must be finite, non-negative and not all zero");
+    }
+    Ok(weights)
+}
 
 fn write_parquet_shards(args: &Args, categories: &[Category], config: &SynthConfig) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}: cannot create", args.out.display()))?;
@@ -79,11 +108,13 @@ pub fn run(args: Args) -> Result<()> {
     if args.count == 0 {
         bail!("--count must be at least 1");
     }
-    if !(0.0..=1.0).contains(&args.lowpoly_share) {
-        bail!("--lowpoly-share must be in [0, 1]");
-    }
     let style = Style::parse(&args.style).ok_or_else(|| anyhow!("unknown style {:?}", args.style))?;
-    let config = SynthConfig { style, lowpoly_share: args.lowpoly_share, ..SynthConfig::default() };
+    let rigs = RigDensity::parse(&args.rigs).ok_or_else(|| anyhow!("unknown rig density {:?}", args.rigs))?;
+    let mix = match &args.mix {
+        Some(text) => StyleMix::Same(parse_mix(text)?),
+        None => StyleMix::PerCategory,
+    };
+    let config = SynthConfig { style, mix, rigs, ..SynthConfig::default() };
     if args.format == "parquet" {
         return write_parquet_shards(&args, &categories, &config);
     }

@@ -11,7 +11,11 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use armo_core::{Influence, Mesh, Model, Rig, Skeleton, Skin, Vec3};
+use std::sync::Arc;
+
+use armo_core::{
+    Appearance, Image, Influence, Mesh, MeshGroup, Model, Rig, Skeleton, Skin, Vec2, Vec3, Vec4,
+};
 use glam::Mat4;
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
@@ -62,7 +66,94 @@ pub fn gltf_from_bytes(bytes: &[u8], base: Option<&Path>, limits: &Limits) -> Re
     let document = gltf::Document::from_json(json).map_err(|e| e.to_string())?;
     let (contents, which) = load_buffers(&document, blob, base, limits)?;
     let buffers: Vec<&[u8]> = which.iter().map(|&k| contents[k].as_slice()).collect();
-    build(&document, &buffers, limits)
+    let mut imported = build(&document, &buffers, limits)?;
+    // `gltf_json` drops what it has no type for (material extensions and extras), so the
+    // materials are taken from the file's own JSON.
+    let raw = raw_json(bytes)?;
+    let appearance = appearance(&document, &raw, &buffers, base, limits, &mut imported.warnings);
+    if let Some(appearance) = appearance {
+        imported.model.mesh.appearance = Some(Arc::new(appearance));
+    } else {
+        // Groups name materials only when there are materials to name.
+        imported.model.mesh.groups.iter_mut().for_each(|g| g.material = None);
+    }
+    Ok(imported)
+}
+
+/// The file's JSON as a plain value (the JSON chunk of a GLB, or the whole `.gltf`).
+fn raw_json(bytes: &[u8]) -> Result<serde_json::Value, String> {
+    let text: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
+        gltf::binary::Glb::from_slice(bytes).map_err(|e| e.to_string())?.json
+    } else {
+        bytes.into()
+    };
+    serde_json::from_slice(&text).map_err(|e| e.to_string())
+}
+
+/// A 1×1 white PNG: stands in for an image that cannot be read, so texture indices stay valid.
+const PLACEHOLDER_PNG: [u8; 68] = [
+    0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52, 0x00,
+    0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x06, 0x00, 0x00, 0x00, 0x1f, 0x15, 0xc4, 0x89, 0x00,
+    0x00, 0x00, 0x0b, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0xf8, 0x0f, 0x04, 0x00, 0x09, 0xfb, 0x03,
+    0xfd, 0xfb, 0x5e, 0x6b, 0x2b, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82,
+];
+
+/// Materials, textures (samplers inlined) and images (from buffer views, `data:` URIs or files
+/// in the model's folder, as [`crate::resource`] allows, all within one budget of
+/// `limits.max_file_bytes`); `None` when the file has no materials or textures.
+fn appearance(
+    doc: &gltf::Document,
+    raw: &serde_json::Value,
+    buffers: &[&[u8]],
+    base: Option<&Path>,
+    limits: &Limits,
+    warnings: &mut Vec<String>,
+) -> Option<Appearance> {
+    let list = |key: &str| raw.get(key).and_then(|v| v.as_array()).cloned().unwrap_or_default();
+    let (materials, samplers, mut textures) = (list("materials"), list("samplers"), list("textures"));
+    if materials.is_empty() && textures.is_empty() {
+        return None;
+    }
+    for texture in &mut textures {
+        if let Some(object) = texture.as_object_mut() {
+            match object.get("sampler").and_then(|s| s.as_u64()).and_then(|s| samplers.get(s as usize)) {
+                Some(sampler) => object.insert("sampler".into(), sampler.clone()),
+                None => object.remove("sampler"),
+            };
+        }
+    }
+    let mut left = limits.max_file_bytes;
+    let images = doc
+        .images()
+        .map(|image| {
+            let (bytes, declared) = match image.source() {
+                gltf::image::Source::View { view, mime_type } => {
+                    let bytes = buffers.get(view.buffer().index()).and_then(|b| {
+                        b.get(view.offset()..view.offset().checked_add(view.length())?).map(<[u8]>::to_vec)
+                    });
+                    (
+                        bytes.ok_or_else(|| format!("buffer view {} is out of range", view.index())),
+                        Some(mime_type),
+                    )
+                }
+                gltf::image::Source::Uri { uri, mime_type } => {
+                    let budget = Limits { max_file_bytes: left, ..*limits };
+                    (read_uri(uri, base, &budget), mime_type)
+                }
+            };
+            let bytes = bytes.unwrap_or_else(|e| {
+                warnings.push(format!("image {}: {e}; a blank image stands in", image.index()));
+                PLACEHOLDER_PNG.to_vec()
+            });
+            left = left.saturating_sub(bytes.len() as u64);
+            let mime_type = declared
+                .map(str::to_owned)
+                .or_else(|| Image::sniff_mime_type(&bytes).map(str::to_owned))
+                .unwrap_or_else(|| "image/png".into());
+            Image { name: image.name().map(str::to_owned), mime_type, bytes }
+        })
+        .collect();
+    Some(Appearance { materials, textures, images })
 }
 
 /// `gltf`'s validation itself indexes `accessors` with a primitive's POSITION index unchecked;
@@ -257,7 +348,7 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]], limits: &Limits) -> Result<Imp
         for primitive in mesh.primitives() {
             let label = format!("mesh {} primitive {}", mesh.index(), primitive.index());
             builder
-                .add(&primitive, buffers, world[node.index()], skin, &mut warnings)
+                .add(&primitive, buffers, (node.index(), world[node.index()]), skin, &mut warnings)
                 .map_err(|e| format!("{label}: {e}"))?;
         }
     }
@@ -267,7 +358,18 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]], limits: &Limits) -> Result<Imp
     }
     let normals = (!builder.missing_normals && builder.normals.len() == builder.positions.len())
         .then_some(builder.normals);
-    let mesh = Mesh { positions: builder.positions, triangles: builder.triangles, normals };
+    // One group without material says nothing the default does not.
+    let groups =
+        if builder.groups.iter().all(|g| g.material.is_none()) { Vec::new() } else { builder.groups };
+    let mesh = Mesh {
+        positions: builder.positions,
+        triangles: builder.triangles,
+        normals,
+        uvs: builder.uvs,
+        colors: builder.colors,
+        groups,
+        appearance: None,
+    };
     let rig =
         (!skeleton.is_empty()).then_some(Rig { skeleton, skin: Skin { influences: builder.influences } });
     Ok(Imported { model: Model { mesh, rig }, warnings })
@@ -281,6 +383,13 @@ struct MeshBuilder {
     missing_normals: bool,
     influences: Vec<Vec<Influence>>,
     unnormalized: usize,
+    /// Texture coordinate sets; a primitive without some set gets (0, 0) there.
+    uvs: Vec<Vec<Vec2>>,
+    /// Vertex colours; a primitive without them gets white (neutral under glTF's base colour).
+    colors: Option<Vec<Vec4>>,
+    groups: Vec<MeshGroup>,
+    /// Vertex offset of each (node, attribute accessors) already read.
+    shared: HashMap<(usize, Vec<(String, usize)>), u32>,
 }
 
 impl MeshBuilder {
@@ -288,7 +397,7 @@ impl MeshBuilder {
         &mut self,
         primitive: &gltf::Primitive,
         buffers: &[&[u8]],
-        node_world: Mat4,
+        (node, node_world): (usize, Mat4),
         skin: Option<&SkinInfo>,
         warnings: &mut Vec<String>,
     ) -> Result<(), String> {
@@ -300,6 +409,11 @@ impl MeshBuilder {
             use gltf::Semantic as S;
             let (dims, types): (Dimensions, &[DataType]) = match semantic {
                 S::Positions | S::Normals => (Dimensions::Vec3, &[DataType::F32]),
+                S::TexCoords(_) => (Dimensions::Vec2, &[DataType::F32, DataType::U8, DataType::U16]),
+                S::Colors(0) if acc.dimensions() == Dimensions::Vec3 => {
+                    (Dimensions::Vec3, &[DataType::F32, DataType::U8, DataType::U16])
+                }
+                S::Colors(0) => (Dimensions::Vec4, &[DataType::F32, DataType::U8, DataType::U16]),
                 S::Joints(_) => (Dimensions::Vec4, &[DataType::U8, DataType::U16]),
                 S::Weights(_) => (Dimensions::Vec4, &[DataType::F32, DataType::U8, DataType::U16]),
                 _ => continue,
@@ -326,71 +440,87 @@ impl MeshBuilder {
             return Err(format!("index {bad} is out of range for {count} vertices"));
         }
 
-        // Influences in skin-local joint indices, from every JOINTS_n/WEIGHTS_n pair.
-        let mut influences: Vec<Vec<Influence>> = vec![Vec::new(); count];
-        if let Some(skin) = skin {
-            let mut set = 0;
-            while let (Some(joints), Some(weights)) = (reader.read_joints(set), reader.read_weights(set)) {
-                for (v, (js, ws)) in joints.into_u16().zip(weights.into_f32()).enumerate().take(count) {
-                    for (&joint, &weight) in js.iter().zip(&ws) {
-                        if weight == 0.0 {
-                            continue;
+        // Primitives of one node that share their vertex attributes (one per material, as armo
+        // writes them) share their vertices.
+        let key =
+            (node, primitive.attributes().map(|(s, a)| (format!("{s:?}"), a.index())).collect::<Vec<_>>());
+        let offset = match self.shared.get(&key) {
+            Some(&offset) => offset,
+            None => {
+                let offset = self.positions.len() as u32;
+                self.shared.insert(key, offset);
+                // Influences in skin-local joint indices, from every JOINTS_n/WEIGHTS_n pair.
+                let mut influences: Vec<Vec<Influence>> = vec![Vec::new(); count];
+                if let Some(skin) = skin {
+                    let mut set = 0;
+                    while let (Some(joints), Some(weights)) =
+                        (reader.read_joints(set), reader.read_weights(set))
+                    {
+                        for (v, (js, ws)) in joints.into_u16().zip(weights.into_f32()).enumerate().take(count)
+                        {
+                            for (&joint, &weight) in js.iter().zip(&ws) {
+                                if weight == 0.0 {
+                                    continue;
+                                }
+                                if joint as usize >= skin.joints.len() {
+                                    return Err(format!(
+                                        "JOINTS_{set} of vertex {v} names joint {joint}, but the skin has {} joints",
+                                        skin.joints.len()
+                                    ));
+                                }
+                                if !weight.is_finite() || weight < 0.0 {
+                                    return Err(format!("WEIGHTS_{set} of vertex {v} holds {weight}"));
+                                }
+                                let list = &mut influences[v];
+                                match list.iter_mut().find(|i| i.joint == joint as u32) {
+                                    Some(i) => i.weight += weight,
+                                    None => list.push(Influence { joint: joint as u32, weight }),
+                                }
+                            }
                         }
-                        if joint as usize >= skin.joints.len() {
-                            return Err(format!(
-                                "JOINTS_{set} of vertex {v} names joint {joint}, but the skin has {} joints",
-                                skin.joints.len()
-                            ));
-                        }
-                        if !weight.is_finite() || weight < 0.0 {
-                            return Err(format!("WEIGHTS_{set} of vertex {v} holds {weight}"));
-                        }
-                        let list = &mut influences[v];
-                        match list.iter_mut().find(|i| i.joint == joint as u32) {
-                            Some(i) => i.weight += weight,
-                            None => list.push(Influence { joint: joint as u32, weight }),
-                        }
+                        set += 1;
                     }
                 }
-                set += 1;
-            }
-        }
 
-        let offset = self.positions.len() as u32;
-        for (v, p) in local.iter().enumerate() {
-            let list = &mut influences[v];
-            let sum: f32 = list.iter().map(|i| i.weight).sum();
-            if sum > 0.0 {
-                if (sum - 1.0).abs() > 1e-2 {
-                    self.unnormalized += 1;
+                self.add_looks(&reader, count, offset as usize);
+                for (v, p) in local.iter().enumerate() {
+                    let list = &mut influences[v];
+                    let sum: f32 = list.iter().map(|i| i.weight).sum();
+                    if sum > 0.0 {
+                        if (sum - 1.0).abs() > 1e-2 {
+                            self.unnormalized += 1;
+                        }
+                        list.iter_mut().for_each(|i| i.weight /= sum);
+                    }
+                    let matrix = match skin {
+                        Some(s) if s.in_bind_pose && sum > 0.0 => blend(&s.skinning, list),
+                        Some(s) if sum > 0.0 => s.reference,
+                        _ => node_world,
+                    };
+                    self.positions.push(matrix.transform_point3(*p));
+                    if let Some(n) = normals.as_ref().and_then(|n| n.get(v)) {
+                        let normal_matrix = glam::Mat3::from_mat4(matrix).inverse().transpose();
+                        self.normals.push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
+                    }
+                    let global = list
+                        .iter()
+                        .map(|i| Influence {
+                            joint: skin.map_or(0, |s| s.joints[i.joint as usize]) as u32,
+                            weight: i.weight,
+                        })
+                        .collect();
+                    self.influences.push(global);
                 }
-                list.iter_mut().for_each(|i| i.weight /= sum);
+                // A part without normals drops them for the whole mesh rather than mixing.
+                if normals.as_ref().is_none_or(|n| n.len() != count) {
+                    self.missing_normals = true;
+                }
+                offset
             }
-            let matrix = match skin {
-                Some(s) if s.in_bind_pose && sum > 0.0 => blend(&s.skinning, list),
-                Some(s) if sum > 0.0 => s.reference,
-                _ => node_world,
-            };
-            self.positions.push(matrix.transform_point3(*p));
-            if let Some(n) = normals.as_ref().and_then(|n| n.get(v)) {
-                let normal_matrix = glam::Mat3::from_mat4(matrix).inverse().transpose();
-                self.normals.push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
-            }
-            let global = list
-                .iter()
-                .map(|i| Influence {
-                    joint: skin.map_or(0, |s| s.joints[i.joint as usize]) as u32,
-                    weight: i.weight,
-                })
-                .collect();
-            self.influences.push(global);
-        }
-        // A part without normals drops them for the whole mesh rather than mixing.
-        if normals.as_ref().is_none_or(|n| n.len() != count) {
-            self.missing_normals = true;
-        }
+        };
 
         let corners = |i: usize| indices[i] + offset;
+        let before = self.triangles.len();
         match primitive.mode() {
             Mode::Triangles => {
                 for t in indices.chunks_exact(3) {
@@ -409,7 +539,44 @@ impl MeshBuilder {
                 }
             }
         }
+        let triangles = self.triangles.len() - before;
+        if triangles > 0 {
+            self.groups.push(MeshGroup { triangles, material: primitive.material().index() });
+        }
         Ok(())
+    }
+
+    /// The primitive's texture coordinates and colours for its `count` vertices (the mesh had
+    /// `before` until now), padding whichever side lacks a set.
+    fn add_looks<'a, 's, F>(&mut self, reader: &gltf::mesh::Reader<'a, 's, F>, count: usize, before: usize)
+    where
+        F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+    {
+        let mut sets: Vec<Vec<Vec2>> = Vec::new();
+        while let Some(uv) = reader.read_tex_coords(sets.len() as u32) {
+            let mut uv: Vec<Vec2> = uv.into_f32().map(Vec2::from).collect();
+            uv.resize(count, Vec2::ZERO);
+            sets.push(uv);
+        }
+        while self.uvs.len() < sets.len() {
+            self.uvs.push(vec![Vec2::ZERO; before]);
+        }
+        for (k, set) in self.uvs.iter_mut().enumerate() {
+            match sets.get(k) {
+                Some(given) => set.extend_from_slice(given),
+                None => set.resize(before + count, Vec2::ZERO),
+            }
+        }
+        let colors: Option<Vec<Vec4>> =
+            reader.read_colors(0).map(|c| c.into_rgba_f32().map(Vec4::from).collect());
+        if colors.is_some() && self.colors.is_none() {
+            self.colors = Some(vec![Vec4::ONE; before]);
+        }
+        if let Some(all) = &mut self.colors {
+            let mut given = colors.unwrap_or_default();
+            given.resize(count, Vec4::ONE);
+            all.extend(given);
+        }
     }
 }
 

@@ -6,6 +6,11 @@
 //!
 //! A vertex without weight is bound to its nearest joint (a zero weight sum is invalid glTF and
 //! leaves the vertex behind in every engine).
+//!
+//! What the mesh looks like is written too: `TEXCOORD_n`, `COLOR_0`, one primitive per group
+//! with its material (all sharing the vertex attributes), and the appearance's materials,
+//! textures, samplers and images (embedded in the binary chunk) as the source had them, their
+//! extensions declared in `extensionsUsed`.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -44,6 +49,9 @@ pub(crate) fn write_glb(model: &Model, path: &Path) -> Result<(), IoError> {
 struct BinBuilder {
     root: json::Root,
     bin: Vec<u8>,
+    /// Top-level JSON arrays `gltf_json` cannot hold as they are (materials with extensions and
+    /// extras), set into the JSON after it is serialised.
+    raw: serde_json::Map<String, serde_json::Value>,
 }
 
 impl BinBuilder {
@@ -59,7 +67,14 @@ impl BinBuilder {
             extensions: None,
             extras: Default::default(),
         });
-        let json_bytes = self.root.to_vec().map_err(|e| e.to_string())?;
+        let mut json_bytes = self.root.to_vec().map_err(|e| e.to_string())?;
+        if !self.raw.is_empty() {
+            let mut value: serde_json::Value =
+                serde_json::from_slice(&json_bytes).map_err(|e| e.to_string())?;
+            let object = value.as_object_mut().ok_or("the glTF JSON is not an object")?;
+            object.extend(self.raw);
+            json_bytes = serde_json::to_vec(&value).map_err(|e| e.to_string())?;
+        }
         let glb = gltf::binary::Glb {
             header: gltf::binary::Header { magic: *b"glTF", version: 2, length: 0 },
             json: json_bytes.into(),
@@ -68,15 +83,8 @@ impl BinBuilder {
         glb.to_vec().map_err(|e| e.to_string())
     }
 
-    fn accessor(
-        &mut self,
-        data: &[u8],
-        count: usize,
-        component: json::accessor::ComponentType,
-        type_: json::accessor::Type,
-        target: Option<json::buffer::Target>,
-        bounds: Option<(serde_json::Value, serde_json::Value)>,
-    ) -> json::Index<json::Accessor> {
+    /// A buffer view holding `data` (4-byte aligned), for accessors and images.
+    fn view(&mut self, data: &[u8], target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
         while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
@@ -91,6 +99,19 @@ impl BinBuilder {
             extras: Default::default(),
         });
         self.bin.extend_from_slice(data);
+        view
+    }
+
+    fn accessor(
+        &mut self,
+        data: &[u8],
+        count: usize,
+        component: json::accessor::ComponentType,
+        type_: json::accessor::Type,
+        target: Option<json::buffer::Target>,
+        bounds: Option<(serde_json::Value, serde_json::Value)>,
+    ) -> json::Index<json::Accessor> {
+        let view = self.view(data, target);
         let (min, max) = bounds.map_or((None, None), |(lo, hi)| (Some(lo), Some(hi)));
         self.root.push(json::Accessor {
             buffer_view: Some(view),
@@ -130,9 +151,22 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
             ..Default::default()
         },
         bin: Vec::new(),
+        raw: Default::default(),
     };
     let mut attributes = mesh_attributes(&mut b, mesh)?;
-    let indices = index_accessor(&mut b, mesh);
+    let materials = mesh.appearance.as_ref().map_or(0, |a| a.materials.len());
+    let mut first = 0;
+    let mut primitives = Vec::new();
+    for group in mesh.groups_or_whole() {
+        let triangles = &mesh.triangles[first..first + group.triangles];
+        first += group.triangles;
+        if triangles.is_empty() {
+            continue;
+        }
+        let indices = index_accessor(&mut b, mesh.vertex_count(), triangles);
+        let material = group.material.filter(|&m| m < materials).map(|m| json::Index::new(m as u32));
+        primitives.push((indices, material));
+    }
     let mut mesh_node =
         json::Node { mesh: Some(json::Index::new(0)), name: Some("mesh".into()), ..Default::default() };
     let mut scene_nodes = vec![json::Index::new(0)];
@@ -145,17 +179,23 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
         extensions: None,
         extras: Default::default(),
         name: Some("mesh".into()),
-        primitives: vec![json::mesh::Primitive {
-            attributes,
-            extensions: None,
-            extras: Default::default(),
-            indices: Some(indices),
-            material: None,
-            mode: Valid(json::mesh::Mode::Triangles),
-            targets: None,
-        }],
+        primitives: primitives
+            .into_iter()
+            .map(|(indices, material)| json::mesh::Primitive {
+                attributes: attributes.clone(),
+                extensions: None,
+                extras: Default::default(),
+                indices: Some(indices),
+                material,
+                mode: Valid(json::mesh::Mode::Triangles),
+                targets: None,
+            })
+            .collect(),
         weights: None,
     });
+    if let Some(appearance) = &mesh.appearance {
+        write_appearance(&mut b, appearance);
+    }
     // The mesh node must be node 0: joint nodes were numbered from 1.
     b.root.nodes.insert(0, mesh_node);
     let scene = b.root.push(json::Scene {
@@ -195,13 +235,93 @@ fn mesh_attributes(b: &mut BinBuilder, mesh: &armo_core::Mesh) -> Result<Attribu
     let mut attributes = BTreeMap::new();
     attributes.insert(Valid(json::mesh::Semantic::Positions), positions);
     attributes.insert(Valid(json::mesh::Semantic::Normals), normals);
+    for (set, uvs) in mesh.uvs.iter().enumerate() {
+        let data = f32_bytes(uvs.iter().flat_map(|uv| uv.to_array()));
+        let uvs = b.accessor(&data, n, C::F32, T::Vec2, Some(Target::ArrayBuffer), None);
+        attributes.insert(Valid(json::mesh::Semantic::TexCoords(set as u32)), uvs);
+    }
+    if let Some(colors) = &mesh.colors {
+        let data = f32_bytes(colors.iter().flat_map(|c| c.to_array()));
+        let colors = b.accessor(&data, n, C::F32, T::Vec4, Some(Target::ArrayBuffer), None);
+        attributes.insert(Valid(json::mesh::Semantic::Colors(0)), colors);
+    }
     Ok(attributes)
 }
 
-/// The triangles as u16 indices when the vertices allow, else u32.
-fn index_accessor(b: &mut BinBuilder, mesh: &armo_core::Mesh) -> json::Index<json::Accessor> {
-    let flat: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    if mesh.vertex_count() <= u16::MAX as usize {
+/// Images into the binary chunk, textures with their samplers split out again, and materials,
+/// set as raw JSON (so extensions and extras survive), with every extension they use declared.
+fn write_appearance(b: &mut BinBuilder, appearance: &armo_core::Appearance) {
+    use serde_json::{Value, json};
+    let mut images = Vec::new();
+    for image in &appearance.images {
+        let view = b.view(&image.bytes, None);
+        let mut object = json!({ "bufferView": view.value(), "mimeType": image.mime_type });
+        if let Some(name) = &image.name {
+            object["name"] = json!(name);
+        }
+        images.push(object);
+    }
+    let mut samplers = Vec::new();
+    let textures: Vec<Value> = appearance
+        .textures
+        .iter()
+        .map(|texture| {
+            let mut texture = texture.clone();
+            if let Some(object) = texture.as_object_mut()
+                && let Some(sampler) = object.remove("sampler")
+            {
+                samplers.push(sampler);
+                object.insert("sampler".into(), json!(samplers.len() - 1));
+            }
+            texture
+        })
+        .collect();
+    let mut used = std::collections::BTreeSet::new();
+    for value in appearance.materials.iter().chain(&textures) {
+        extensions_in(value, &mut used);
+    }
+    let raw = &mut b.raw;
+    for (key, list) in [
+        ("materials", appearance.materials.clone()),
+        ("textures", textures),
+        ("samplers", samplers),
+        ("images", images),
+    ] {
+        if !list.is_empty() {
+            raw.insert(key.into(), Value::Array(list));
+        }
+    }
+    if !used.is_empty() {
+        raw.insert("extensionsUsed".into(), json!(used));
+    }
+}
+
+/// The names of every extension object inside `value`.
+fn extensions_in(value: &serde_json::Value, used: &mut std::collections::BTreeSet<String>) {
+    match value {
+        serde_json::Value::Object(object) => {
+            for (key, inner) in object {
+                if key == "extensions"
+                    && let Some(names) = inner.as_object()
+                {
+                    used.extend(names.keys().cloned());
+                }
+                extensions_in(inner, used);
+            }
+        }
+        serde_json::Value::Array(items) => items.iter().for_each(|v| extensions_in(v, used)),
+        _ => {}
+    }
+}
+
+/// `triangles` as u16 indices when the mesh's `vertices` allow, else u32.
+fn index_accessor(
+    b: &mut BinBuilder,
+    vertices: usize,
+    triangles: &[[u32; 3]],
+) -> json::Index<json::Accessor> {
+    let flat: Vec<u32> = triangles.iter().flatten().copied().collect();
+    if vertices <= u16::MAX as usize {
         let data: Vec<u8> = flat.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect();
         b.accessor(&data, flat.len(), C::U16, T::Scalar, Some(Target::ElementArrayBuffer), None)
     } else {

@@ -5,7 +5,7 @@
 use rand::RngExt;
 use rand::rngs::StdRng;
 
-use crate::{Blueprint, Category};
+use crate::{Blueprint, Category, RigDensity, SynthConfig};
 
 mod animal;
 mod bird;
@@ -24,8 +24,10 @@ use marine::{crab, fish, octopus, ray};
 use other::{chain, lamp, robot_arm, tentacle_monster};
 use plant::{flower, tree, vine};
 
-/// Builds a blueprint of `category`; returns what kind of thing it is.
-pub(crate) fn build(category: Category, rng: &mut StdRng, max_joints: usize) -> (&'static str, Blueprint) {
+/// Builds a blueprint of `category` with the config's rig density; returns what kind of thing
+/// it is.
+pub(crate) fn build(category: Category, rng: &mut StdRng, config: &SynthConfig) -> (&'static str, Blueprint) {
+    let max_joints = config.max_joints;
     let mut b = Blueprint { blend: rng.random_range(0.025..0.05), ..Default::default() };
     let kind = match category {
         Category::ComplexCharacter => humanoid(&mut b, rng, true),
@@ -48,32 +50,46 @@ pub(crate) fn build(category: Category, rng: &mut StdRng, max_joints: usize) -> 
             1 => vine(&mut b, rng),
             _ => tree(&mut b, rng, max_joints),
         },
-        Category::Other => match rng.random_range(0..4) {
+        // The real "other" models are half monsters (winged demons, ghosts with hands): sparse,
+        // real-like data has humanoid monsters there too; dense data keeps its four kinds.
+        Category::Other => match rng.random_range(0..if config.rigs == RigDensity::Sparse { 8 } else { 4 }) {
             0 => robot_arm(&mut b, rng),
             1 => lamp(&mut b, rng),
             2 => chain(&mut b, rng),
-            _ => tentacle_monster(&mut b, rng),
+            3 => tentacle_monster(&mut b, rng),
+            _ => {
+                let fingers = rng.random_bool(0.5);
+                humanoid(&mut b, rng, fingers);
+                "monster"
+            }
         },
     };
-    // Rig density varies as in real assets: some rigs skip minor joints (one bone then spans
-    // two segments). Finger joints stay, so complex characters keep their 3-joint fingers.
+    match config.rigs {
+        RigDensity::Dense => thin_at_random(&mut b, rng),
+        RigDensity::Sparse => crate::sparse::thin_like_real(&mut b, category, rng),
+    }
+    truncate(&mut b, max_joints);
+    (kind, b)
+}
+
+/// Dense rigs vary as real assets do: some skip minor joints (one bone then spans two segments).
+/// Finger joints stay, so complex characters keep their 3-joint fingers.
+fn thin_at_random(b: &mut Blueprint, rng: &mut StdRng) {
     let drop = [0.0, 0.0, 0.15, 0.3][rng.random_range(0..4)];
     let keep: Vec<bool> = (0..b.len())
         .map(|j| b.parents[j].is_none() || b.names[j].contains("finger") || !rng.random_bool(drop))
         .collect();
     // Small rigs keep all their joints: a skeleton needs at least one bone.
     if keep.iter().filter(|k| **k).count() >= MIN_JOINTS.max(b.len() / 2) {
-        drop_joints(&mut b, &keep);
+        drop_joints(b, &keep);
     }
-    truncate(&mut b, max_joints);
-    (kind, b)
 }
 
 /// Fewest joints a thinned rig may keep.
 const MIN_JOINTS: usize = 4;
 
 /// Removes the joints not kept: children and parts move to the nearest kept ancestor.
-fn drop_joints(b: &mut Blueprint, keep: &[bool]) {
+pub(crate) fn drop_joints(b: &mut Blueprint, keep: &[bool]) {
     let (skeleton, new_index) = b.skeleton().retain(keep);
     let kept_ancestor = |mut j: usize| loop {
         if let Some(n) = new_index[j] {
