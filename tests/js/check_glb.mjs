@@ -1,6 +1,8 @@
 // Loads GLB files the way users do and prints one JSON line per file:
 //   {"file", "errors", "warnings", "messages", "skinnedMeshes", "bones", "vertices", "restError",
-//    "boneAxisError", "primitives", "texturedPrimitives", "uvPrimitives", "materials"}
+//    "boneAxisError", "primitives", "texturedPrimitives", "uvPrimitives", "materials", "clips"}
+// and with --motion first, "motion": per clip, the world position of every bone (by name) at
+// five evenly spaced times, as three.js's AnimationMixer plays it.
 // errors/warnings come from Khronos gltf-validator; the rest from three.js GLTFLoader, parsed in
 // Node. skinnedMeshes and vertices count vertex sets: the primitives of one glTF mesh that share
 // their attributes (three.js makes one object each) are one mesh to a user.
@@ -8,7 +10,7 @@
 import { readFileSync } from 'node:fs';
 import { validateBytes } from 'gltf-validator';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
-import { Texture, TextureLoader, Vector3 } from 'three';
+import { AnimationMixer, Texture, TextureLoader, Vector3 } from 'three';
 
 // Node has no DOM to decode images: a texture loads as a 1×1 stand-in. What is checked is that
 // a file's textures resolve and bind to materials, not their pixels (the validator reads those).
@@ -52,7 +54,29 @@ function restAndAxes(mesh) {
   return { restError, boneAxisError };
 }
 
-async function loadThree(bytes) {
+function motionOf(gltf) {
+  const bones = new Map();
+  gltf.scene.traverse((o) => {
+    if (o.isSkinnedMesh) o.skeleton.bones.forEach((b) => bones.set(b.name, b));
+  });
+  const motion = {};
+  for (const clip of gltf.animations) {
+    const mixer = new AnimationMixer(gltf.scene);
+    mixer.clipAction(clip).play();
+    motion[clip.name] = [0, 1, 2, 3, 4].map((k) => {
+      mixer.setTime((clip.duration * k) / 4);
+      gltf.scene.updateMatrixWorld(true);
+      const frame = {};
+      for (const [name, bone] of bones) frame[name] = new Vector3().setFromMatrixPosition(bone.matrixWorld).toArray();
+      return frame;
+    });
+    mixer.stopAllAction();
+    mixer.uncacheRoot(gltf.scene);
+  }
+  return motion;
+}
+
+async function loadThree(bytes, withMotion) {
   const buffer = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
   const gltf = await new GLTFLoader().parseAsync(buffer, '');
   let bones = 0, vertices = 0, restError = 0, boneAxisError = 0;
@@ -78,13 +102,17 @@ async function loadThree(bytes) {
     if (o.geometry.attributes.uv) uvPrimitives += 1;
     if (o.material?.name) materials.add(o.material.name);
   });
+  const clips = gltf.animations.map((a) => ({ name: a.name, duration: a.duration, tracks: a.tracks.length }));
   return {
     skinnedMeshes: skinnedSets.size, bones, vertices, restError, boneAxisError,
-    primitives, texturedPrimitives, uvPrimitives, materials: [...materials].sort(),
+    primitives, texturedPrimitives, uvPrimitives, materials: [...materials].sort(), clips,
+    ...(withMotion ? { motion: motionOf(gltf) } : {}),
   };
 }
 
-for (const file of process.argv.slice(2)) {
+const args = process.argv.slice(2);
+const withMotion = args[0] === '--motion';
+for (const file of withMotion ? args.slice(1) : args) {
   const bytes = new Uint8Array(readFileSync(file));
   const report = await validateBytes(bytes, { maxIssues: 50 });
   const messages = report.issues.messages
@@ -92,7 +120,7 @@ for (const file of process.argv.slice(2)) {
     .map((m) => `${m.severity === 0 ? 'E' : 'W'} ${m.code} ${m.pointer ?? ''} ${m.message}`);
   let three;
   try {
-    three = await loadThree(bytes);
+    three = await loadThree(bytes, withMotion);
   } catch (e) {
     three = { error: String(e) };
   }

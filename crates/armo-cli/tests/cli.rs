@@ -345,3 +345,42 @@ fn skin_leaves_the_helper_joints_of_a_real_rig_without_weight() {
     let used = rig.skin.joints_used(rig.skeleton.len());
     assert!((0..27).any(|j| used[j] && !deforming[j]));
 }
+
+#[test]
+fn rig_skin_and_convert_keep_textures_materials_and_animations() {
+    let shared = armo_testkit::shared_rigged_dir();
+    let dir = tempfile::tempdir().unwrap();
+    // A textured model rigged from its mesh still shows its texture through its UVs.
+    let fox = shared.join("godot_demos/khronos_fox.glb");
+    let rigged = dir.path().join("fox.glb");
+    let run = armo(&["rig", fox.to_str().unwrap(), "-o", rigged.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    // platformer_robot: 8 clips, 2 materials; convert and skin keep both.
+    let robot = shared.join("godot_demos/platformer_robot.glb");
+    let (converted, skinned) = (dir.path().join("robot.glb"), dir.path().join("robot_skinned.glb"));
+    let run = armo(&["convert", robot.to_str().unwrap(), converted.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let r = robot.to_str().unwrap();
+    let run = armo(&["skin", "--mesh", r, "--skeleton", r, "-o", skinned.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let run = armo(&["inspect", converted.to_str().unwrap()]);
+    let said = text(&run.stdout);
+    assert!(said.contains("materials:        2") && said.contains("animations:       8"), "{said}");
+    let reports = armo_testkit::check_glbs_with_js(&[fox, rigged, robot, converted, skinned]);
+    for report in &reports {
+        assert_eq!(report["errors"], 0, "{report}");
+    }
+    let [fox, rigged, robot, converted, skinned] = &reports[..] else { unreachable!() };
+    assert_eq!(rigged["texturedPrimitives"], fox["texturedPrimitives"]);
+    assert_eq!(rigged["uvPrimitives"], fox["uvPrimitives"]);
+    assert_eq!(rigged["materials"], serde_json::json!(["fox_material"]));
+    assert_eq!(robot["clips"].as_array().unwrap().len(), 8);
+    assert_eq!(robot["materials"].as_array().unwrap().len(), 2);
+    for out in [converted, skinned] {
+        assert_eq!(out["materials"], robot["materials"]);
+        let names = |r: &serde_json::Value| -> Vec<serde_json::Value> {
+            r["clips"].as_array().unwrap().iter().map(|c| c["name"].clone()).collect()
+        };
+        assert_eq!(names(out), names(robot));
+    }
+}

@@ -4,6 +4,7 @@
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 
+mod animation;
 mod appearance;
 pub mod lbs;
 mod mesh;
@@ -15,6 +16,7 @@ pub mod summary;
 mod union_find;
 mod weld;
 
+pub use animation::Animation;
 pub use appearance::{Appearance, Image};
 pub use glam::Vec3;
 pub use glam::{Vec2, Vec4};

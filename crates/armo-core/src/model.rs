@@ -7,6 +7,15 @@ use crate::{Mesh, MeshError, Skeleton, SkeletonError, Skin, SkinError};
 pub struct Rig {
     pub skeleton: Skeleton,
     pub skin: Skin,
+    /// Clips that move this skeleton (kept from the file, written again by formats that can).
+    pub animations: Vec<crate::Animation>,
+}
+
+impl Rig {
+    /// A rig without animations.
+    pub fn new(skeleton: Skeleton, skin: Skin) -> Self {
+        Self { skeleton, skin, animations: Vec::new() }
+    }
 }
 
 /// What armo reads and writes: a mesh, rigged or not.
@@ -24,6 +33,10 @@ pub enum ModelError {
     Skeleton(#[from] SkeletonError),
     #[error("skin: {0}")]
     Skin(#[from] SkinError),
+    #[error(
+        "animation {0:?} does not fit the skeleton (one finite transform per joint and frame, increasing times)"
+    )]
+    Animation(String),
 }
 
 /// A model with what a data set knows of it: the one type for a labelled model, whether it
@@ -48,6 +61,9 @@ impl Model {
         if let Some(rig) = &self.rig {
             rig.skeleton.validate()?;
             rig.skin.validate(self.mesh.vertex_count(), rig.skeleton.len())?;
+            if let Some(clip) = rig.animations.iter().find(|a| !a.fits(rig.skeleton.len())) {
+                return Err(ModelError::Animation(clip.name.clone()));
+            }
         }
         Ok(())
     }

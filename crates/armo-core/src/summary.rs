@@ -19,7 +19,26 @@ pub struct Summary {
     pub unweighted_vertices: usize,
     /// Joints that no vertex depends on (helpers, IK targets, end sites).
     pub non_influencing_joints: usize,
+    /// Material names (`material K` for unnamed ones), in the file's order.
+    pub materials: Vec<String>,
+    pub textures: usize,
+    /// Images with their MIME type and size in bytes.
+    pub images: Vec<(String, usize)>,
+    /// Texture coordinate sets per vertex.
+    pub uv_sets: usize,
+    pub vertex_colors: bool,
+    /// Primitives (runs of triangles with one material).
+    pub groups: usize,
+    pub animations: Vec<ClipSummary>,
     pub warnings: Vec<String>,
+}
+
+/// One animation clip: its name, length and how many frames it was baked to.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ClipSummary {
+    pub name: String,
+    pub seconds: f32,
+    pub frames: usize,
 }
 
 pub fn summarize(model: &Model) -> Summary {
@@ -48,6 +67,7 @@ pub fn summarize(model: &Model) -> Summary {
     if mesh.triangles.is_empty() {
         warnings.push("the mesh has no triangles".into());
     }
+    let looks = mesh.appearance.as_deref();
     Summary {
         vertices: mesh.vertex_count(),
         triangles: mesh.triangles.len(),
@@ -60,6 +80,29 @@ pub fn summarize(model: &Model) -> Summary {
         max_influences,
         unweighted_vertices: unweighted,
         non_influencing_joints: non_influencing,
+        materials: looks.map_or_else(Vec::new, |a| {
+            (0..a.materials.len())
+                .map(|k| {
+                    a.materials[k]
+                        .get("name")
+                        .and_then(|n| n.as_str())
+                        .map_or_else(|| format!("material {k}"), str::to_owned)
+                })
+                .collect()
+        }),
+        textures: looks.map_or(0, |a| a.textures.len()),
+        images: looks.map_or_else(Vec::new, |a| {
+            a.images.iter().map(|i| (i.mime_type.clone(), i.bytes.len())).collect()
+        }),
+        uv_sets: mesh.uvs.len(),
+        vertex_colors: mesh.colors.is_some(),
+        groups: mesh.groups_or_whole().len(),
+        animations: model.rig.as_ref().map_or_else(Vec::new, |r| {
+            r.animations
+                .iter()
+                .map(|a| ClipSummary { name: a.name.clone(), seconds: a.duration(), frames: a.times.len() })
+                .collect()
+        }),
         warnings,
     }
 }

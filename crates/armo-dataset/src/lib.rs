@@ -190,14 +190,14 @@ pub fn read_parquet(path: &Path) -> Result<Vec<LabelledModel>, DataError> {
                             .collect()
                     })
                     .collect();
-                Rig {
-                    skeleton: Skeleton {
+                Rig::new(
+                    Skeleton {
                         names,
                         positions: points(f32s(3)),
                         parents: parents.iter().map(|&p| usize::try_from(p).ok()).collect(),
                     },
-                    skin: Skin { influences },
-                }
+                    Skin { influences },
+                )
             });
             let model = Model { mesh, rig };
             model.validate().map_err(|e| fail(format!("row {row} ({}): {e}", ids.value(row))))?;

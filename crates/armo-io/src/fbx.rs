@@ -157,6 +157,6 @@ fn build(scene: &ufbx::Scene) -> Imported {
     if mesh.positions.is_empty() {
         warnings.push("the FBX file holds no mesh".into());
     }
-    let rig = (!skeleton.is_empty()).then_some(Rig { skeleton, skin: Skin { influences } });
+    let rig = (!skeleton.is_empty()).then_some(Rig::new(skeleton, Skin { influences }));
     Imported { model: Model { mesh, rig }, warnings }
 }

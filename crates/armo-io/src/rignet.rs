@@ -195,7 +195,7 @@ pub fn parse_rig(text: &str, vertex_count: usize, warnings: &mut Vec<String>) ->
     if renormalised > 0 {
         warnings.push(format!("{renormalised} vertices had weights not summing to 1; renormalised"));
     }
-    Ok(Rig { skeleton, skin })
+    Ok(Rig::new(skeleton, skin))
 }
 
 /// The RigNet text for `rig` (see the module doc for how names and forests are handled).

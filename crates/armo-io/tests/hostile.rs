@@ -204,7 +204,7 @@ fn two_joint_rig(vertices: usize) -> Rig {
     for list in &mut skin.influences {
         list.push(armo_core::Influence { joint: 0, weight: 1.0 });
     }
-    Rig { skeleton, skin }
+    Rig::new(skeleton, skin)
 }
 
 fn triangle_model() -> Model {

@@ -42,7 +42,7 @@ fn arb_model() -> impl Strategy<Value = Model> {
                         armo_core::top_k_of(&merged, 8)
                     })
                     .collect();
-                Model { mesh, rig: Some(Rig { skeleton, skin: Skin { influences } }) }
+                Model { mesh, rig: Some(Rig::new(skeleton, Skin { influences })) }
             })
     })
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use armo_core::{MAX_GLTF_INFLUENCES, Model};
 use armo_io::{read_model, write_model};
-use armo_testkit::{check_glbs_with_js, shared_manifest};
+use armo_testkit::{check_glbs_with_js, motion_with_js, shared_manifest};
 
 fn load_all() -> Vec<(String, Model)> {
     let manifest = shared_manifest();
@@ -120,4 +120,49 @@ fn exported_glbs_pass_gltf_validator_and_load_in_three_js() {
         assert!(report["boneAxisError"].as_f64().unwrap() < 1e-3, "{id}: {report}");
     }
     assert!(textured >= 2, "the shared set has textured models (khronos_fox, godot_robot)");
+}
+
+#[test]
+fn converted_glbs_keep_every_animation_and_its_motion() {
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = shared_manifest();
+    let (mut sources, mut outputs, mut sizes) = (Vec::new(), Vec::new(), Vec::new());
+    for e in &manifest.entries {
+        let model = read_model(&manifest.path_of(e)).unwrap();
+        if model.rig.as_ref().is_none_or(|r| r.animations.is_empty()) {
+            continue;
+        }
+        let path = dir.path().join(format!("{}.glb", e.id.replace('/', "_")));
+        write_model(&model, &path).unwrap();
+        let (lo, hi) = model.mesh.bounds().unwrap();
+        sources.push(manifest.path_of(e));
+        outputs.push(path);
+        sizes.push((e.id.clone(), (hi - lo).length() as f64));
+    }
+    assert!(sources.len() >= 100, "{} animated shared models", sources.len());
+    let (before, after) = (motion_with_js(&sources), motion_with_js(&outputs));
+    for (((id, size), source), written) in sizes.iter().zip(&before).zip(&after) {
+        assert_eq!(written["errors"], 0, "{id}: {}", written["messages"]);
+        let names = |r: &serde_json::Value| -> Vec<String> {
+            r["clips"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap().to_owned()).collect()
+        };
+        assert_eq!(names(written), names(source), "{id}: clips");
+        // Every bone of the written file, at every sampled time of every clip, is where the
+        // source's bone of that name is.
+        let (mut worst, mut compared) = (0.0f64, 0usize);
+        for (clip, frames) in source["motion"].as_object().unwrap() {
+            for (k, frame) in frames.as_array().unwrap().iter().enumerate() {
+                let ours = &written["motion"][clip][k];
+                for (bone, p) in frame.as_object().unwrap() {
+                    let Some(q) = ours.get(bone) else { continue };
+                    let d: f64 =
+                        (0..3).map(|i| (p[i].as_f64().unwrap() - q[i].as_f64().unwrap()).powi(2)).sum();
+                    worst = worst.max(d.sqrt() / size);
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 0, "{id}: no bone compared");
+        assert!(worst < 1e-3, "{id}: a bone strays {worst} of the model's size from the source's motion");
+    }
 }

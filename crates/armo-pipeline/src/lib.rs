@@ -68,7 +68,7 @@ pub fn rig(
     let after_skeleton = Instant::now();
     let skin = skinning.skin(mesh, &bones)?;
     let timing = RigTiming { skeleton: after_skeleton - start, skinning: after_skeleton.elapsed() };
-    let model = Model { mesh: mesh.clone(), rig: Some(Rig { skeleton: bones, skin }) };
+    let model = Model { mesh: mesh.clone(), rig: Some(Rig::new(bones, skin)) };
     model.validate()?;
     Ok((model, timing))
 }

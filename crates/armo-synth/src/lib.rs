@@ -275,7 +275,7 @@ pub fn generate(category: Category, seed: u64, config: &SynthConfig) -> Sample {
         category,
         kind,
         style,
-        model: Model { mesh, rig: Some(Rig { skeleton, skin }) },
+        model: Model { mesh, rig: Some(Rig::new(skeleton, skin)) },
     }
 }
 

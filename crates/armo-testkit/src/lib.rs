@@ -68,7 +68,7 @@ pub fn rigged_tube(length: f32, rings: usize, joints: usize) -> Model {
                 .collect()
         })
         .collect();
-    Model { mesh, rig: Some(Rig { skeleton, skin: Skin { influences } }) }
+    Model { mesh, rig: Some(Rig::new(skeleton, Skin { influences })) }
 }
 
 fn workspace_root() -> PathBuf {
@@ -78,12 +78,27 @@ fn workspace_root() -> PathBuf {
 /// Runs tests/js/check_glb.mjs (Khronos gltf-validator + three.js GLTFLoader) on `files`: one
 /// JSON report per file (`errors`, `warnings`, `messages`, `skinnedMeshes`, `bones`, `vertices`).
 pub fn check_glbs_with_js(files: &[PathBuf]) -> Vec<serde_json::Value> {
+    run_check_glb(&[], files)
+}
+
+/// [`check_glbs_with_js`] with each report's `motion`: per clip, every bone's world position
+/// at five evenly spaced times as three.js plays the clip.
+pub fn motion_with_js(files: &[PathBuf]) -> Vec<serde_json::Value> {
+    run_check_glb(&["--motion"], files)
+}
+
+fn run_check_glb(flags: &[&str], files: &[PathBuf]) -> Vec<serde_json::Value> {
     let js = workspace_root().join("tests/js");
     assert!(
         js.join("node_modules/gltf-validator").is_dir() && js.join("node_modules/three").is_dir(),
         "run `npm ci --prefix tests/js` first (installs gltf-validator and three)"
     );
-    let out = Command::new("node").arg(js.join("check_glb.mjs")).args(files).output().expect("node runs");
+    let out = Command::new("node")
+        .arg(js.join("check_glb.mjs"))
+        .args(flags)
+        .args(files)
+        .output()
+        .expect("node runs");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }

@@ -180,7 +180,7 @@ fn rig(
         let skin = skinning.skin(&mesh, &skeleton)?;
         let skin_time = skinned.elapsed();
         joints = skeleton.len();
-        let model = armo_core::Model { mesh: mesh.clone(), rig: Some(armo_core::Rig { skeleton, skin }) };
+        let model = armo_core::Model { mesh: mesh.clone(), rig: Some(armo_core::Rig::new(skeleton, skin)) };
         let written = Instant::now();
         armo_io::write_model(&model, &out)?;
         let row = [

@@ -3,8 +3,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 use armo_core::summary::summarize;
 
-/// Print what a model file holds: mesh size and parts, skeleton shape, skin statistics, and
-/// anything suspicious.
+/// Print what a model file holds: mesh size and parts, skeleton shape, skin statistics,
+/// materials, textures, UV sets and animations, and anything suspicious.
 ///
 /// Example: armo inspect character.glb --json
 #[derive(clap::Args)]
@@ -41,6 +41,27 @@ pub fn run(args: Args) -> Result<()> {
         println!("max influences:   {}", s.max_influences);
         println!("unweighted verts: {}", s.unweighted_vertices);
         println!("unused joints:    {}", s.non_influencing_joints);
+    }
+    println!("uv sets:          {}{}", s.uv_sets, if s.vertex_colors { " (and vertex colours)" } else { "" });
+    println!("primitives:       {}", s.groups);
+    if s.materials.is_empty() {
+        println!("materials:        none");
+    } else {
+        println!("materials:        {} ({})", s.materials.len(), s.materials.join(", "));
+    }
+    if s.textures > 0 || !s.images.is_empty() {
+        let images: Vec<String> = s
+            .images
+            .iter()
+            .map(|(mime, bytes)| format!("{mime} {:.1} KiB", *bytes as f64 / 1024.0))
+            .collect();
+        println!("textures:         {} using {} images ({})", s.textures, s.images.len(), images.join(", "));
+    }
+    if !s.animations.is_empty() {
+        println!("animations:       {}", s.animations.len());
+        for clip in &s.animations {
+            println!("  {:<24} {:>7.2} s  {:>5} frames", clip.name, clip.seconds, clip.frames);
+        }
     }
     for w in &s.warnings {
         println!("warning:          {w}");

@@ -45,7 +45,8 @@ pub fn run(args: Args) -> Result<()> {
     let deforming = if args.all_joints { Vec::new() } else { rig.skin.joints_used(rig.skeleton.len()) };
     let skeleton = rig.skeleton;
     let skin = armo_pipeline::skin_deforming(method.as_ref(), &mesh, &skeleton, &deforming)?;
-    let model = Model { mesh, rig: Some(Rig { skeleton, skin }) };
+    // The skeleton's clips still fit it: they play on the new skin.
+    let model = Model { mesh, rig: Some(Rig { skeleton, skin, animations: rig.animations }) };
     armo_io::write_model(&model, &args.output)?;
     eprintln!("wrote {}", args.output.display());
     Ok(())

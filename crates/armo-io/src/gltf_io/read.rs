@@ -283,6 +283,9 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]], limits: &Limits) -> Result<Imp
         }
     }
     let mut bind: Vec<Option<Mat4>> = vec![None; joint_nodes.len()];
+    // IBM · reference⁻¹ per joint: a joint's world matrix at time t times this is the transform
+    // that moves the vertices as read (placed by `reference`) with it.
+    let mut unbind: Vec<Mat4> = vec![Mat4::IDENTITY; joint_nodes.len()];
     let mut skins = Vec::new();
     for skin in doc.skins() {
         let joints: Vec<usize> = skin.joints().map(|j| joint_of_node[&j.index()]).collect();
@@ -321,6 +324,7 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]], limits: &Limits) -> Result<Imp
             if bind[j].is_none() {
                 bind[j] =
                     Some(if in_bind_pose { world[joint_nodes[j]] } else { reference * ibms[k].inverse() });
+                unbind[j] = ibms[k] * reference.inverse();
             }
         }
         skins.push(SkinInfo { joints, skinning, in_bind_pose, reference });
@@ -370,9 +374,26 @@ fn build(doc: &gltf::Document, buffers: &[&[u8]], limits: &Limits) -> Result<Imp
         groups,
         appearance: None,
     };
-    let rig =
-        (!skeleton.is_empty()).then_some(Rig { skeleton, skin: Skin { influences: builder.influences } });
+    let rig = (!skeleton.is_empty()).then(|| {
+        let joints = Joints { nodes: &joint_nodes, unbind: &unbind };
+        let animations = crate::gltf_io::animation::bake_all(
+            doc,
+            buffers,
+            &nodes,
+            &parent,
+            &order,
+            &joints,
+            &mut warnings,
+        );
+        Rig { skeleton, skin: Skin { influences: builder.influences }, animations }
+    });
     Ok(Imported { model: Model { mesh, rig }, warnings })
+}
+
+/// The nodes that are the skeleton's joints and how each binds ([`crate::gltf_io::animation`]).
+pub(crate) struct Joints<'a> {
+    pub nodes: &'a [usize],
+    pub unbind: &'a [Mat4],
 }
 
 #[derive(Default)]
@@ -705,7 +726,7 @@ fn scene_nodes<'a>(
 /// The `gltf` reader indexes buffers without bounds checks and asserts element types; make sure
 /// an accessor has the type its use needs and every byte it covers exists, so a truncated or
 /// corrupt file is an error, not a crash.
-fn check_accessor(
+pub(crate) fn check_accessor(
     acc: &gltf::Accessor,
     buffers: &[&[u8]],
     dims: Dimensions,

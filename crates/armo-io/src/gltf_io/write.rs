@@ -174,6 +174,9 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
         attributes.extend(skin_attributes(&mut b, mesh, rig)?);
         scene_nodes.push(skeleton_nodes(&mut b, &rig.skeleton));
         mesh_node.skin = Some(json::Index::new(0));
+        for clip in &rig.animations {
+            write_animation(&mut b, clip, &rig.skeleton);
+        }
     }
     b.root.push(json::Mesh {
         extensions: None,
@@ -372,8 +375,8 @@ fn skeleton_nodes(b: &mut BinBuilder, skeleton: &armo_core::Skeleton) -> json::I
     // each IBM is the inverse of the joint's world bind matrix.
     let rotations = skeleton.bone_rotations();
     // Affine inverses keep the bottom row exactly (0, 0, 0, 1), which the validator checks.
-    let world = |j: usize| glam::Affine3A::from_rotation_translation(rotations[j], skeleton.positions[j]);
-    let ibm = f32_bytes((0..joint_count).flat_map(|j| glam::Mat4::from(world(j).inverse()).to_cols_array()));
+    let world = bind_matrices(skeleton);
+    let ibm = f32_bytes((0..joint_count).flat_map(|j| glam::Mat4::from(world[j].inverse()).to_cols_array()));
     let ibm = b.accessor(&ibm, joint_count, C::F32, T::Mat4, None, None);
 
     // Engines and Blender address bones by name.
@@ -417,6 +420,73 @@ fn skeleton_nodes(b: &mut BinBuilder, skeleton: &armo_core::Skeleton) -> json::I
         skeleton: Some(armature),
     });
     armature
+}
+
+/// Each joint's world bind matrix as written: at its position, +Y along its bone.
+fn bind_matrices(skeleton: &armo_core::Skeleton) -> Vec<glam::Affine3A> {
+    let rotations = skeleton.bone_rotations();
+    (0..skeleton.len())
+        .map(|j| glam::Affine3A::from_rotation_translation(rotations[j], skeleton.positions[j]))
+        .collect()
+}
+
+/// One glTF animation for `clip`: a shared time accessor, and per joint LINEAR translation and
+/// rotation channels (and scale where it is not 1 throughout) of its node (node 1 + j once
+/// the mesh node is node 0).
+fn write_animation(b: &mut BinBuilder, clip: &armo_core::Animation, skeleton: &armo_core::Skeleton) {
+    use json::animation::{Channel, Interpolation, Property, Sampler, Target as AnimTarget};
+    let frames = clip.times.len();
+    if frames == 0 {
+        return;
+    }
+    let (t0, t1) = (clip.times[0], clip.times[frames - 1]);
+    let input = b.accessor(
+        &f32_bytes(clip.times.iter().copied()),
+        frames,
+        C::F32,
+        T::Scalar,
+        None,
+        Some((serde_json::json!([t0]), serde_json::json!([t1]))),
+    );
+    let tracks = super::animation::local_tracks(clip, &bind_matrices(skeleton), &skeleton.parents);
+    let mut samplers = Vec::new();
+    let mut channels = Vec::new();
+    let mut add =
+        |b: &mut BinBuilder, joint: usize, path: Property, data: Vec<u8>, type_: json::accessor::Type| {
+            let output = b.accessor(&data, frames, C::F32, type_, None, None);
+            samplers.push(Sampler {
+                input,
+                interpolation: Valid(Interpolation::Linear),
+                output,
+                extensions: None,
+                extras: Default::default(),
+            });
+            channels.push(Channel {
+                sampler: json::Index::new(samplers.len() as u32 - 1),
+                target: AnimTarget {
+                    node: json::Index::new(1 + joint as u32),
+                    path: Valid(path),
+                    extensions: None,
+                    extras: Default::default(),
+                },
+                extensions: None,
+                extras: Default::default(),
+            });
+        };
+    for (j, (translations, rotations, scales)) in tracks.iter().enumerate() {
+        add(b, j, Property::Translation, f32_bytes(translations.iter().flat_map(|v| v.to_array())), T::Vec3);
+        add(b, j, Property::Rotation, f32_bytes(rotations.iter().flat_map(|q| q.to_array())), T::Vec4);
+        if scales.iter().any(|s| (*s - Vec3::ONE).abs().max_element() > 1e-4) {
+            add(b, j, Property::Scale, f32_bytes(scales.iter().flat_map(|v| v.to_array())), T::Vec3);
+        }
+    }
+    b.root.push(json::Animation {
+        name: Some(clip.name.clone()),
+        channels,
+        samplers,
+        extensions: None,
+        extras: Default::default(),
+    });
 }
 
 /// Four (joint, weight) slots; unused slots are joint 0 with weight 0. The largest weight absorbs
