@@ -20,6 +20,7 @@ mod gltf_io;
 mod limits;
 pub mod manifest;
 mod mesh_formats;
+mod mtl;
 mod names;
 mod resource;
 mod rignet;

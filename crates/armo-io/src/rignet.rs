@@ -59,7 +59,8 @@ impl Format for RigNet {
             )
         })?;
         let obj = read_regular_file(mesh_path, limits.max_file_bytes)?;
-        let mesh = parse_obj(obj.as_slice(), limits).map_err(|m| IoError::parse(mesh_path, "OBJ", m))?;
+        let mesh =
+            parse_obj(obj.as_slice(), limits).map_err(|m| IoError::parse(mesh_path, "OBJ", m))?.shape();
         let mut warnings = Vec::new();
         let rig = parse_rig(&text, mesh.vertex_count(), &mut warnings)
             .map_err(|m| IoError::parse(path, "RigNet txt", m))?;

@@ -71,3 +71,57 @@ fn obj_keeps_file_vertex_order_and_unused_vertices() {
     assert_eq!(model.mesh.positions[4], Vec3::splat(9.0));
     assert_eq!(model.mesh.triangles, vec![[2, 1, 0], [3, 1, 2]]);
 }
+
+/// A 1×1 white PNG.
+const PNG: [u8; 68] = [
+    0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52, 0x00,
+    0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x06, 0x00, 0x00, 0x00, 0x1f, 0x15, 0xc4, 0x89, 0x00,
+    0x00, 0x00, 0x0b, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9c, 0x63, 0xf8, 0x0f, 0x04, 0x00, 0x09, 0xfb, 0x03,
+    0xfd, 0xfb, 0x5e, 0x6b, 0x2b, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82,
+];
+
+#[test]
+fn obj_keeps_its_uvs_normals_and_textured_materials_into_glb() {
+    let dir = tempfile::tempdir().unwrap();
+    // Two quads sharing an edge, with a UV seam along it: vertices 2 and 3 are used with two
+    // texture coordinates each. The first quad is textured, the second plain red.
+    std::fs::write(
+        dir.path().join("quad.obj"),
+        "mtllib quad.mtl\nmtllib ../outside.mtl\n\
+         v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\n\
+         vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\nvn 0 0 1\n\
+         usemtl wood\nf 1/1/1 2/2/1 3/3/1 4/4/1\nusemtl paint\nf 2/5/1 5/5/1 6/5/1 3/5/1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("quad.mtl"),
+        "newmtl wood\nKd 1 1 1\nmap_Kd -s 1 1 1 wood.png\nnewmtl paint\nKd 1 0 0\nd 0.5\n",
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("wood.png"), PNG).unwrap();
+    let imported = armo_io::import(&dir.path().join("quad.obj")).unwrap();
+    assert!(imported.warnings.iter().any(|w| w.contains("outside.mtl")), "{:?}", imported.warnings);
+    let mesh = &imported.model.mesh;
+    // The file's six vertices keep their indices; the seam adds two copies after them.
+    assert_eq!(mesh.vertex_count(), 8);
+    let file =
+        [[0., 0.], [1., 0.], [1., 1.], [0., 1.], [2., 0.], [2., 1.]].map(|[x, y]| Vec3::new(x, y, 0.0));
+    assert_eq!(&mesh.positions[..6], &file[..]);
+    assert_eq!(mesh.positions[6], file[1]);
+    assert_eq!(mesh.uvs.len(), 1);
+    assert_eq!(mesh.uvs[0][2], armo_core::Vec2::new(1.0, 0.0), "v flipped to glTF's top-left origin");
+    assert_eq!(mesh.groups.len(), 2);
+    let looks = mesh.appearance.as_ref().unwrap();
+    assert_eq!(looks.images.len(), 1);
+    assert_eq!(
+        looks.materials[1]["pbrMetallicRoughness"]["baseColorFactor"],
+        serde_json::json!([1.0, 0.0, 0.0, 0.5])
+    );
+    let glb = dir.path().join("quad.glb");
+    write_model(&imported.model, &glb).unwrap();
+    let report = &armo_testkit::check_glbs_with_js(&[glb])[0];
+    assert_eq!(report["errors"], 0, "{report}");
+    assert_eq!(report["primitives"], 2);
+    assert_eq!(report["texturedPrimitives"], 1);
+    assert_eq!(report["materials"], serde_json::json!(["paint", "wood"]));
+}
