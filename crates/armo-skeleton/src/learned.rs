@@ -15,9 +15,9 @@ use armo_tokens::{Strictness, detokenize};
 
 use crate::{RigError, SkeletonMethod};
 
-/// Skeletons sampled per mesh by default; the best fit is kept. Measured with the shipped model:
-/// 1 → 8 candidates raise IoU 33.1 → 37.8 and lower CD-J2J 6.87 → 5.34 on 512 held-out
-/// generated models (docs/RESULTS.md), for about 0.5 s more per 20k-triangle mesh.
+/// Skeletons sampled per mesh by default; the best fit is kept. Measured with the model shipped
+/// before 2026-12-17: 1 → 8 candidates raise IoU 33.1 → 37.8 and lower CD-J2J 6.87 → 5.34 on 512
+/// held-out generated models (docs/RESULTS.md), for about 0.5 s more per 20k-triangle mesh.
 pub const DEFAULT_CANDIDATES: usize = 8;
 
 /// A loaded rigger and how it samples.

@@ -1,11 +1,11 @@
 //! Joint names of armo-made skeletons: sides from the mesh's symmetry, kinds from the tree.
 
 use armo_skeleton::naming::name_joints;
-use armo_synth::{Category, Style, SynthConfig, generate};
+use armo_synth::{Category, SynthConfig, generate};
 
 #[test]
 fn a_symmetric_generated_humanoid_gets_matching_left_and_right_names() {
-    let config = SynthConfig { style: Style::Smooth, ..Default::default() };
+    let config = SynthConfig::dense_smooth();
     let sample = generate(Category::SimpleCharacter, 3, &config);
     let mut skeleton = sample.model.rig.as_ref().unwrap().skeleton.clone();
     name_joints(&mut skeleton, &sample.model.mesh);
@@ -34,7 +34,7 @@ fn a_symmetric_generated_humanoid_gets_matching_left_and_right_names() {
 #[test]
 fn an_asymmetric_mesh_gets_no_sides() {
     // A generated humanoid with its mesh pushed out of balance: no mirror plane, no suffixes.
-    let config = SynthConfig { style: Style::Smooth, ..Default::default() };
+    let config = SynthConfig::dense_smooth();
     let mut sample = generate(Category::SimpleCharacter, 3, &config);
     for p in &mut sample.model.mesh.positions {
         if p.x > 0.0 {
