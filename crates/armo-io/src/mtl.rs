@@ -80,7 +80,10 @@ impl Library {
                     let roughness = (2.0 / (numbers[0].max(0.0) + 2.0)).sqrt();
                     self.materials[m]["pbrMetallicRoughness"]["roughnessFactor"] = json!(roughness);
                 }
-                "Ke" if numbers.len() >= 3 => self.materials[m]["emissiveFactor"] = json!(numbers[..3]),
+                "Ke" if numbers.len() >= 3 => {
+                    let emission: Vec<f32> = numbers[..3].iter().map(|c| c.clamp(0.0, 1.0)).collect();
+                    self.materials[m]["emissiveFactor"] = json!(emission);
+                }
                 "map_Kd" | "map_Bump" | "bump" | "norm" | "map_Ke" => {
                     let Some(file) = file else { continue };
                     let Some(texture) = self.texture(file, folder, limits, warnings) else { continue };
