@@ -15,7 +15,7 @@ use rayon::prelude::*;
 ///   armo synth --category all --count 80 --seed 1 --out synth/
 ///   armo synth --category bird --count 10 --out birds/
 ///   armo synth --style lowpoly --count 16 --out mobs/      (box-built game style)
-///   armo synth --style smooth --rigs dense --out organic/  (the generator before issue #14)
+///   armo synth --style smooth --rigs dense --out organic/  (organic shapes, full rigs)
 ///   armo synth --mix 0,1,1 --out games/                    (low-poly and faceted, half each)
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
