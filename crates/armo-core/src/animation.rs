@@ -24,6 +24,14 @@ impl Animation {
         }
     }
 
+    /// Joints whose transform changes during the clip.
+    pub fn moving_joints(&self) -> usize {
+        let Some(first) = self.poses.first() else { return 0 };
+        (0..first.len())
+            .filter(|&j| self.poses.iter().any(|pose| !pose[j].abs_diff_eq(first[j], 1e-6)))
+            .count()
+    }
+
     /// Whether the clip fits a skeleton of `joints`: one pose per time, one transform per joint,
     /// finite and increasing times.
     pub fn fits(&self, joints: usize) -> bool {
@@ -31,5 +39,25 @@ impl Animation {
             && self.poses.iter().all(|p| p.len() == joints && p.iter().all(|m| m.is_finite()))
             && self.times.iter().all(|t| t.is_finite())
             && self.times.windows(2).all(|w| w[0] < w[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moving_joints_counts_the_joints_whose_transform_changes() {
+        let still = Affine3A::IDENTITY;
+        let moved = Affine3A::from_translation(glam::Vec3::X);
+        let clip = Animation {
+            name: "wave".into(),
+            times: vec![0.0, 0.5, 1.0],
+            poses: vec![vec![still, still, still], vec![still, moved, still], vec![still, still, still]],
+        };
+        assert!(clip.fits(3));
+        assert_eq!(clip.moving_joints(), 1);
+        assert_eq!(clip.duration(), 1.0);
+        assert!(!clip.fits(2), "one transform per joint");
     }
 }

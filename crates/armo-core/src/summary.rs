@@ -33,12 +33,14 @@ pub struct Summary {
     pub warnings: Vec<String>,
 }
 
-/// One animation clip: its name, length and how many frames it was baked to.
+/// One animation clip: its name, length, how many frames it was baked to, and how many joints
+/// it moves (its channels, counted per joint).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ClipSummary {
     pub name: String,
     pub seconds: f32,
     pub frames: usize,
+    pub moving_joints: usize,
 }
 
 pub fn summarize(model: &Model) -> Summary {
@@ -100,7 +102,12 @@ pub fn summarize(model: &Model) -> Summary {
         animations: model.rig.as_ref().map_or_else(Vec::new, |r| {
             r.animations
                 .iter()
-                .map(|a| ClipSummary { name: a.name.clone(), seconds: a.duration(), frames: a.times.len() })
+                .map(|a| ClipSummary {
+                    name: a.name.clone(),
+                    seconds: a.duration(),
+                    frames: a.times.len(),
+                    moving_joints: a.moving_joints(),
+                })
                 .collect()
         }),
         warnings,

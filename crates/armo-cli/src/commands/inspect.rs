@@ -60,7 +60,10 @@ pub fn run(args: Args) -> Result<()> {
     if !s.animations.is_empty() {
         println!("animations:       {}", s.animations.len());
         for clip in &s.animations {
-            println!("  {:<24} {:>7.2} s  {:>5} frames", clip.name, clip.seconds, clip.frames);
+            println!(
+                "  {:<24} {:>7.2} s  {:>5} frames  {:>3} joints moving",
+                clip.name, clip.seconds, clip.frames, clip.moving_joints
+            );
         }
     }
     for w in &s.warnings {
