@@ -83,9 +83,11 @@ pub fn summarize(model: &Model) -> Summary {
         unweighted_vertices: unweighted,
         non_influencing_joints: non_influencing,
         materials: looks.map_or_else(Vec::new, |a| {
-            (0..a.materials.len())
-                .map(|k| {
-                    a.materials[k]
+            a.materials
+                .iter()
+                .enumerate()
+                .map(|(k, material)| {
+                    material
                         .get("name")
                         .and_then(|n| n.as_str())
                         .map_or_else(|| format!("material {k}"), str::to_owned)

@@ -137,3 +137,11 @@ impl Blueprint {
         self.positions.is_empty()
     }
 }
+
+/// `j`, or its nearest ancestor in `parents` for which `keep` is true (roots are always kept).
+pub(crate) fn kept_ancestor(parents: &[Option<usize>], keep: &[bool], mut j: usize) -> usize {
+    while !keep[j] {
+        j = parents[j].expect("roots are kept");
+    }
+    j
+}

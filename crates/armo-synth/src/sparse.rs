@@ -12,6 +12,7 @@ use rand::RngExt;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, LogNormal};
 
+use crate::blueprint::kept_ancestor;
 use crate::categories::drop_joints;
 use crate::{Blueprint, Category};
 
@@ -96,27 +97,21 @@ pub(crate) fn thin_like_real(b: &mut Blueprint, category: Category, rng: &mut St
 /// a chain.
 fn cheapest(b: &Blueprint, keep: &[bool], taste: &[f32]) -> Option<usize> {
     let n = b.len();
-    let kept_ancestor = |mut j: usize| loop {
-        if keep[j] {
-            return j;
-        }
-        j = b.parents[j].expect("roots are kept");
-    };
+    let kept_at = |j: usize| kept_ancestor(&b.parents, keep, j);
     let mut volume = vec![0.0f32; n];
     for part in &b.parts {
-        volume[kept_ancestor(part.owner)] += part.shape.volume();
+        volume[kept_at(part.owner)] += part.shape.volume();
     }
     let mut kept_children = vec![0usize; n];
     for j in (0..n).filter(|&j| keep[j]) {
         if let Some(p) = b.parents[j] {
-            kept_children[kept_ancestor(p)] += 1;
+            kept_children[kept_at(p)] += 1;
         }
     }
     // A chain's first joint (a leg's hip, a tail's base) is what a sparse real rig keeps of the
     // chain, so the rest of the chain goes first.
     let cost = |j: usize| {
-        let first =
-            b.parents[j].is_some_and(|p| kept_children[kept_ancestor(p)] >= 2 || b.parents[p].is_none());
+        let first = b.parents[j].is_some_and(|p| kept_children[kept_at(p)] >= 2 || b.parents[p].is_none());
         volume[j] * taste[j] * if first { CHAIN_START_WEIGHT } else { 1.0 }
     };
     (0..n)
@@ -130,12 +125,7 @@ fn cheapest(b: &Blueprint, keep: &[bool], taste: &[f32]) -> Option<usize> {
 /// joint's x plane are partners, joint by joint along the chain.
 fn mirror_pairs(b: &Blueprint) -> Vec<Option<usize>> {
     let n = b.len();
-    let mut children = vec![Vec::new(); n];
-    for j in 0..n {
-        if let Some(p) = b.parents[j] {
-            children[p].push(j);
-        }
-    }
+    let children = b.skeleton().children();
     let mut pairs = vec![None; n];
     for q in 0..n {
         let centre = b.positions[q];

@@ -12,7 +12,7 @@ use glam::{Affine3A, Mat4, Quat, Vec3, Vec4};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::animation::{Interpolation, Property};
 
-use super::read::{Joints, check_accessor};
+use super::read::{Joints, check_accessor, compose};
 
 /// Most frames × joints a file's clips may bake to together (about 3 GB of transforms is what
 /// the cap prevents; real clips are a few hundred frames).
@@ -38,6 +38,14 @@ pub(crate) fn bake_all(
 ) -> Vec<Animation> {
     let mut budget = MAX_BAKED_TRANSFORMS;
     let mut clips = Vec::new();
+    // Each node's rest TRS, which its channels override.
+    let rest: Vec<(Vec3, Quat, Vec3)> = nodes
+        .iter()
+        .map(|n| {
+            let (t, r, s) = n.transform().decomposed();
+            (Vec3::from(t), Quat::from_array(r), Vec3::from(s))
+        })
+        .collect();
     for animation in doc.animations() {
         let name = animation.name().map_or_else(|| format!("animation{}", animation.index()), str::to_owned);
         let tracks = match read_tracks(&animation, buffers) {
@@ -60,13 +68,6 @@ pub(crate) fn bake_all(
             continue;
         }
         budget -= cost;
-        let rest: Vec<(Vec3, Quat, Vec3)> = nodes
-            .iter()
-            .map(|n| {
-                let (t, r, s) = n.transform().decomposed();
-                (Vec3::from(t), Quat::from_array(r), Vec3::from(s))
-            })
-            .collect();
         let poses = times
             .iter()
             .map(|&t| {
@@ -81,12 +82,9 @@ pub(crate) fn bake_all(
                         Property::MorphTargetWeights => {}
                     }
                 }
-                let mut world = vec![Mat4::IDENTITY; nodes.len()];
-                for &n in order {
-                    let (t, r, s) = local[n];
-                    let m = Mat4::from_scale_rotation_translation(s, r, t);
-                    world[n] = parent[n].map_or(m, |p| world[p] * m);
-                }
+                let local: Vec<Mat4> =
+                    local.iter().map(|&(t, r, s)| Mat4::from_scale_rotation_translation(s, r, t)).collect();
+                let world = compose(&local, parent, order);
                 joints
                     .nodes
                     .iter()

@@ -452,7 +452,6 @@ impl MeshBuilder {
         };
         let local: Vec<Vec3> = positions.map(Vec3::from).collect();
         let count = local.len();
-        let normals: Option<Vec<Vec3>> = reader.read_normals().map(|n| n.map(Vec3::from).collect());
         let indices: Vec<u32> = match reader.read_indices() {
             Some(ix) => ix.into_u32().collect(),
             None => (0..count as u32).collect(),
@@ -468,74 +467,8 @@ impl MeshBuilder {
         let offset = match self.shared.get(&key) {
             Some(&offset) => offset,
             None => {
-                let offset = self.positions.len() as u32;
+                let offset = self.add_vertices(&reader, &local, node_world, skin)?;
                 self.shared.insert(key, offset);
-                // Influences in skin-local joint indices, from every JOINTS_n/WEIGHTS_n pair.
-                let mut influences: Vec<Vec<Influence>> = vec![Vec::new(); count];
-                if let Some(skin) = skin {
-                    let mut set = 0;
-                    while let (Some(joints), Some(weights)) =
-                        (reader.read_joints(set), reader.read_weights(set))
-                    {
-                        for (v, (js, ws)) in joints.into_u16().zip(weights.into_f32()).enumerate().take(count)
-                        {
-                            for (&joint, &weight) in js.iter().zip(&ws) {
-                                if weight == 0.0 {
-                                    continue;
-                                }
-                                if joint as usize >= skin.joints.len() {
-                                    return Err(format!(
-                                        "JOINTS_{set} of vertex {v} names joint {joint}, but the skin has {} joints",
-                                        skin.joints.len()
-                                    ));
-                                }
-                                if !weight.is_finite() || weight < 0.0 {
-                                    return Err(format!("WEIGHTS_{set} of vertex {v} holds {weight}"));
-                                }
-                                let list = &mut influences[v];
-                                match list.iter_mut().find(|i| i.joint == joint as u32) {
-                                    Some(i) => i.weight += weight,
-                                    None => list.push(Influence { joint: joint as u32, weight }),
-                                }
-                            }
-                        }
-                        set += 1;
-                    }
-                }
-
-                self.add_looks(&reader, count, offset as usize);
-                for (v, p) in local.iter().enumerate() {
-                    let list = &mut influences[v];
-                    let sum: f32 = list.iter().map(|i| i.weight).sum();
-                    if sum > 0.0 {
-                        if (sum - 1.0).abs() > 1e-2 {
-                            self.unnormalized += 1;
-                        }
-                        list.iter_mut().for_each(|i| i.weight /= sum);
-                    }
-                    let matrix = match skin {
-                        Some(s) if s.in_bind_pose && sum > 0.0 => blend(&s.skinning, list),
-                        Some(s) if sum > 0.0 => s.reference,
-                        _ => node_world,
-                    };
-                    self.positions.push(matrix.transform_point3(*p));
-                    if let Some(n) = normals.as_ref().and_then(|n| n.get(v)) {
-                        let normal_matrix = glam::Mat3::from_mat4(matrix).inverse().transpose();
-                        self.normals.push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
-                    }
-                    let global = list
-                        .iter()
-                        .map(|i| Influence {
-                            joint: skin.map_or(0, |s| s.joints[i.joint as usize]) as u32,
-                            weight: i.weight,
-                        })
-                        .collect();
-                    self.influences.push(global);
-                }
-                // A part without normals drops them for the whole mesh rather than mixing.
-                if normals.as_ref().is_none_or(|n| n.len() != count) {
-                    self.missing_normals = true;
-                }
                 offset
             }
         };
@@ -565,6 +498,88 @@ impl MeshBuilder {
             self.groups.push(MeshGroup { triangles, material: primitive.material().index() });
         }
         Ok(())
+    }
+
+    /// Appends a primitive's vertices (`local`, in its node's space), placed in world space by its
+    /// skin or node, with their normals, influences, texture coordinates and colours; returns the
+    /// index of the first.
+    fn add_vertices<'a, 's, F>(
+        &mut self,
+        reader: &gltf::mesh::Reader<'a, 's, F>,
+        local: &[Vec3],
+        node_world: Mat4,
+        skin: Option<&SkinInfo>,
+    ) -> Result<u32, String>
+    where
+        F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+    {
+        let count = local.len();
+        let offset = self.positions.len() as u32;
+        let normals: Option<Vec<Vec3>> = reader.read_normals().map(|n| n.map(Vec3::from).collect());
+        // Influences in skin-local joint indices, from every JOINTS_n/WEIGHTS_n pair.
+        let mut influences: Vec<Vec<Influence>> = vec![Vec::new(); count];
+        if let Some(skin) = skin {
+            let mut set = 0;
+            while let (Some(joints), Some(weights)) = (reader.read_joints(set), reader.read_weights(set)) {
+                for (v, (js, ws)) in joints.into_u16().zip(weights.into_f32()).enumerate().take(count) {
+                    for (&joint, &weight) in js.iter().zip(&ws) {
+                        if weight == 0.0 {
+                            continue;
+                        }
+                        if joint as usize >= skin.joints.len() {
+                            return Err(format!(
+                                "JOINTS_{set} of vertex {v} names joint {joint}, but the skin has {} joints",
+                                skin.joints.len()
+                            ));
+                        }
+                        if !weight.is_finite() || weight < 0.0 {
+                            return Err(format!("WEIGHTS_{set} of vertex {v} holds {weight}"));
+                        }
+                        let list = &mut influences[v];
+                        match list.iter_mut().find(|i| i.joint == joint as u32) {
+                            Some(i) => i.weight += weight,
+                            None => list.push(Influence { joint: joint as u32, weight }),
+                        }
+                    }
+                }
+                set += 1;
+            }
+        }
+
+        self.add_looks(reader, count, offset as usize);
+        for (v, p) in local.iter().enumerate() {
+            let list = &mut influences[v];
+            let sum: f32 = list.iter().map(|i| i.weight).sum();
+            if sum > 0.0 {
+                if (sum - 1.0).abs() > 1e-2 {
+                    self.unnormalized += 1;
+                }
+                list.iter_mut().for_each(|i| i.weight /= sum);
+            }
+            let matrix = match skin {
+                Some(s) if s.in_bind_pose && sum > 0.0 => blend(&s.skinning, list),
+                Some(s) if sum > 0.0 => s.reference,
+                _ => node_world,
+            };
+            self.positions.push(matrix.transform_point3(*p));
+            if let Some(n) = normals.as_ref().and_then(|n| n.get(v)) {
+                let normal_matrix = glam::Mat3::from_mat4(matrix).inverse().transpose();
+                self.normals.push((normal_matrix * *n).try_normalize().unwrap_or(Vec3::Y));
+            }
+            let global = list
+                .iter()
+                .map(|i| Influence {
+                    joint: skin.map_or(0, |s| s.joints[i.joint as usize]) as u32,
+                    weight: i.weight,
+                })
+                .collect();
+            self.influences.push(global);
+        }
+        // A part without normals drops them for the whole mesh rather than mixing.
+        if normals.as_ref().is_none_or(|n| n.len() != count) {
+            self.missing_normals = true;
+        }
+        Ok(offset)
     }
 
     /// The primitive's texture coordinates and colours for its `count` vertices (the mesh had
@@ -660,10 +675,15 @@ fn parents_first(parent: &[Option<usize>]) -> Result<Vec<usize>, String> {
 
 /// World matrices of all nodes; `order` lists parents before children.
 fn world_matrices(nodes: &[gltf::Node], parent: &[Option<usize>], order: &[usize]) -> Vec<Mat4> {
-    let mut world = vec![Mat4::IDENTITY; nodes.len()];
+    let local: Vec<Mat4> = nodes.iter().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
+    compose(&local, parent, order)
+}
+
+/// World matrices from each node's `local` matrix; `order` lists parents before children.
+pub(crate) fn compose(local: &[Mat4], parent: &[Option<usize>], order: &[usize]) -> Vec<Mat4> {
+    let mut world = vec![Mat4::IDENTITY; local.len()];
     for &n in order {
-        let local = Mat4::from_cols_array_2d(&nodes[n].transform().matrix());
-        world[n] = parent[n].map_or(local, |p| world[p] * local);
+        world[n] = parent[n].map_or(local[n], |p| world[p] * local[n]);
     }
     world
 }

@@ -172,10 +172,12 @@ pub fn glb_bytes(model: &Model, options: &GlbOptions) -> Result<Vec<u8>, String>
     let mut scene_nodes = vec![json::Index::new(0)];
     if let Some(rig) = &model.rig {
         attributes.extend(skin_attributes(&mut b, mesh, rig)?);
-        scene_nodes.push(skeleton_nodes(&mut b, &rig.skeleton));
+        let rotations = rig.skeleton.bone_rotations();
+        let bind = bind_matrices(&rig.skeleton, &rotations);
+        scene_nodes.push(skeleton_nodes(&mut b, &rig.skeleton, &rotations, &bind));
         mesh_node.skin = Some(json::Index::new(0));
         for clip in &rig.animations {
-            write_animation(&mut b, clip, &rig.skeleton);
+            write_animation(&mut b, clip, &bind, &rig.skeleton.parents);
         }
     }
     b.root.push(json::Mesh {
@@ -369,14 +371,19 @@ fn skin_attributes(b: &mut BinBuilder, mesh: &armo_core::Mesh, rig: &Rig) -> Res
 
 /// The joint nodes (numbered from 1, local translations and rotations, named uniquely), the plain `armature`
 /// node above the roots and the skin; returns the armature's index once the mesh node is node 0.
-fn skeleton_nodes(b: &mut BinBuilder, skeleton: &armo_core::Skeleton) -> json::Index<json::Node> {
+/// `rotations` and `world` are the joints' world bind rotations and matrices
+/// ([`bind_matrices`]).
+fn skeleton_nodes(
+    b: &mut BinBuilder,
+    skeleton: &armo_core::Skeleton,
+    rotations: &[glam::Quat],
+    world: &[glam::Affine3A],
+) -> json::Index<json::Node> {
     let joint_count = skeleton.len();
     // Each joint's +Y points along its bone (Blender's importer reads bone directions so), and
-    // each IBM is the inverse of the joint's world bind matrix.
-    let rotations = skeleton.bone_rotations();
-    // Affine inverses keep the bottom row exactly (0, 0, 0, 1), which the validator checks.
-    let world = bind_matrices(skeleton);
-    let ibm = f32_bytes((0..joint_count).flat_map(|j| glam::Mat4::from(world[j].inverse()).to_cols_array()));
+    // each IBM is the inverse of the joint's world bind matrix. Affine inverses keep the bottom
+    // row exactly (0, 0, 0, 1), which the validator checks.
+    let ibm = f32_bytes(world.iter().flat_map(|w| glam::Mat4::from(w.inverse()).to_cols_array()));
     let ibm = b.accessor(&ibm, joint_count, C::F32, T::Mat4, None, None);
 
     // Engines and Blender address bones by name.
@@ -422,9 +429,9 @@ fn skeleton_nodes(b: &mut BinBuilder, skeleton: &armo_core::Skeleton) -> json::I
     armature
 }
 
-/// Each joint's world bind matrix as written: at its position, +Y along its bone.
-fn bind_matrices(skeleton: &armo_core::Skeleton) -> Vec<glam::Affine3A> {
-    let rotations = skeleton.bone_rotations();
+/// Each joint's world bind matrix as written: at its position, turned by its
+/// [`armo_core::Skeleton::bone_rotations`] (+Y along its bone).
+fn bind_matrices(skeleton: &armo_core::Skeleton, rotations: &[glam::Quat]) -> Vec<glam::Affine3A> {
     (0..skeleton.len())
         .map(|j| glam::Affine3A::from_rotation_translation(rotations[j], skeleton.positions[j]))
         .collect()
@@ -433,7 +440,12 @@ fn bind_matrices(skeleton: &armo_core::Skeleton) -> Vec<glam::Affine3A> {
 /// One glTF animation for `clip`: a shared time accessor, and per joint LINEAR translation and
 /// rotation channels (and scale where it is not 1 throughout) of its node (node 1 + j once
 /// the mesh node is node 0).
-fn write_animation(b: &mut BinBuilder, clip: &armo_core::Animation, skeleton: &armo_core::Skeleton) {
+fn write_animation(
+    b: &mut BinBuilder,
+    clip: &armo_core::Animation,
+    bind: &[glam::Affine3A],
+    parents: &[Option<usize>],
+) {
     use json::animation::{Channel, Interpolation, Property, Sampler, Target as AnimTarget};
     let frames = clip.times.len();
     if frames == 0 {
@@ -448,7 +460,7 @@ fn write_animation(b: &mut BinBuilder, clip: &armo_core::Animation, skeleton: &a
         None,
         Some((serde_json::json!([t0]), serde_json::json!([t1]))),
     );
-    let tracks = super::animation::local_tracks(clip, &bind_matrices(skeleton), &skeleton.parents);
+    let tracks = super::animation::local_tracks(clip, bind, parents);
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
     let mut add =

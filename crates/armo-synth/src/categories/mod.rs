@@ -5,6 +5,7 @@
 use rand::RngExt;
 use rand::rngs::StdRng;
 
+use crate::blueprint::kept_ancestor;
 use crate::{Blueprint, Category, RigDensity, SynthConfig};
 
 mod animal;
@@ -91,14 +92,8 @@ const MIN_JOINTS: usize = 4;
 /// Removes the joints not kept: children and parts move to the nearest kept ancestor.
 pub(crate) fn drop_joints(b: &mut Blueprint, keep: &[bool]) {
     let (skeleton, new_index) = b.skeleton().retain(keep);
-    let kept_ancestor = |mut j: usize| loop {
-        if let Some(n) = new_index[j] {
-            return n;
-        }
-        j = b.parents[j].expect("roots are kept");
-    };
     for part in &mut b.parts {
-        part.owner = kept_ancestor(part.owner);
+        part.owner = new_index[kept_ancestor(&b.parents, keep, part.owner)].expect("kept");
     }
     b.names = skeleton.names;
     b.positions = skeleton.positions;
