@@ -40,6 +40,8 @@ enum Command {
     View(commands::view::Args),
     Inspect(commands::inspect::Args),
     Convert(commands::convert::Args),
+    Transfer(commands::transfer::Args),
+    Animate(commands::animate::Args),
     Bench(commands::bench::Args),
     Train(commands::train::Args),
 }
@@ -93,6 +95,8 @@ fn main() -> ExitCode {
         Command::View(args) => commands::view::run(args),
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Convert(args) => commands::convert::run(args),
+        Command::Transfer(args) => commands::transfer::run(args),
+        Command::Animate(args) => commands::animate::run(args),
         Command::Bench(args) => commands::bench::run(args),
         Command::Train(args) => commands::train::run(args),
     };

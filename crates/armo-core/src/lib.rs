@@ -1,6 +1,7 @@
 //! armo-core owns the data types every other armo crate speaks: [`Mesh`], [`Skeleton`], sparse
-//! [`Skin`] weights and the [`Model`] that bundles them, their validation with typed errors, the
-//! coordinate-space transforms of docs/protocol §1, and plain statistics about them ([`summary`]).
+//! [`Skin`] weights and the [`Model`] that bundles them, the deforming [`MeshSequence`] that
+//! motion transfer reads, their validation with typed errors, the coordinate-space transforms of
+//! docs/protocol §1, and plain statistics about them ([`summary`]).
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 
@@ -9,6 +10,7 @@ mod appearance;
 pub mod lbs;
 mod mesh;
 mod model;
+mod sequence;
 mod skeleton;
 mod skin;
 pub mod space;
@@ -22,6 +24,7 @@ pub use glam::Vec3;
 pub use glam::{Vec2, Vec4};
 pub use mesh::{Mesh, MeshError, MeshGroup, bounds_of};
 pub use model::{LabelledModel, Model, ModelError, Rig};
+pub use sequence::{MeshSequence, SequenceError};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLERANCE, top_k_of};
 pub use space::Normalization;

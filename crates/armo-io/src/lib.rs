@@ -12,6 +12,9 @@
 //! | FBX binary and ASCII (`.fbx`) | mesh, skeleton, skin | – |
 //! | OBJ, PLY, STL | mesh | OBJ |
 //! | RigNet (`.txt` beside an `.obj`) | skeleton, skin | skeleton, skin (+ OBJ) |
+//!
+//! Deforming mesh sequences (motion transfer's sources) are read by [`read_sequence`]:
+//! DeformingThings4D `.anime` (also written), folders of OBJ frames, animated rigged files.
 
 mod atomic;
 mod error;
@@ -24,6 +27,7 @@ mod mtl;
 mod names;
 mod resource;
 mod rignet;
+mod sequence;
 
 use std::path::{Path, PathBuf};
 
@@ -35,6 +39,7 @@ pub use gltf_io::read::gltf_from_bytes;
 pub use gltf_io::write::{GlbOptions, glb_bytes};
 pub use limits::Limits;
 pub use rignet::{RIGNET_SUFFIX, mesh_path_for, parse_rig, rig_text};
+pub use sequence::{SequenceOptions, anime_bytes, read_sequence, write_anime};
 
 /// A model as read from a file, with what the reader noticed but could repair.
 #[derive(Clone, Debug, Default)]

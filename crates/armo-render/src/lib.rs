@@ -1,8 +1,8 @@
 //! armo-render owns armo's pictures: a headless, pure-Rust (tiny-skia) orthographic renderer of
 //! a model — the mesh shaded and semi-transparent, bones and joints on top (root marked in red),
-//! optionally one joint's weights as a heat map — in one or more views side by side, and contact
-//! sheets of many models. Used by `armo render`, dataset review sheets and the docs figures.
-//! [`plot`] draws training curves.
+//! optionally one joint's weights as a heat map — in one or more views side by side, contact
+//! sheets of many models, and film strips of a clip's frames. Used by `armo render`, `armo
+//! animate`, dataset review sheets and the docs figures. [`plot`] draws training curves.
 
 pub mod plot;
 
@@ -128,18 +128,37 @@ fn heat(w: f32) -> (u8, u8, u8) {
 }
 
 fn draw_view(pixmap: &mut Pixmap, model: &Model, view: View, origin: (f32, f32), options: &RenderOptions) {
+    if let Some(frame) = framing(std::slice::from_ref(model)) {
+        draw_framed(pixmap, model, view, origin, options, frame);
+    }
+}
+
+/// The centre and longest side of the box around the models' meshes and joints.
+fn framing(models: &[Model]) -> Option<(Vec3, f32)> {
+    let mut points: Vec<Vec3> = Vec::new();
+    for model in models {
+        points.extend_from_slice(&model.mesh.positions);
+        if let Some(s) = model.skeleton() {
+            points.extend_from_slice(&s.positions);
+        }
+    }
+    let (lo, hi) = armo_core::bounds_of(&points)?;
+    Some(((lo + hi) * 0.5, (hi - lo).max_element().max(1e-9)))
+}
+
+/// Draws `model` in the panel at `origin`, the box `(centre, extent)` fitting the panel.
+fn draw_framed(
+    pixmap: &mut Pixmap,
+    model: &Model,
+    view: View,
+    origin: (f32, f32),
+    options: &RenderOptions,
+    (centre, extent): (Vec3, f32),
+) {
     let (right, up, toward) = view.axes();
     let mesh = &model.mesh;
-    let skeleton = model.skeleton();
-    // Fit the mesh and joints together in the panel with a margin.
-    let mut points: Vec<Vec3> = mesh.positions.clone();
-    if let Some(s) = skeleton {
-        points.extend_from_slice(&s.positions);
-    }
-    let Some((lo, hi)) = armo_core::bounds_of(&points) else { return };
-    let centre = (lo + hi) * 0.5;
-    let extent = (hi - lo).max_element().max(1e-9);
     let size = options.size as f32;
+    // A margin round the box.
     let scale = 0.88 * size / extent;
     let project = |p: Vec3| {
         let q = p - centre;
@@ -150,9 +169,26 @@ fn draw_view(pixmap: &mut Pixmap, model: &Model, view: View, origin: (f32, f32),
         )
     };
     draw_mesh(pixmap, model, mesh, &project, toward, options);
-    if let Some(s) = skeleton {
+    if let Some(s) = model.skeleton() {
         draw_skeleton(pixmap, s, &project, size);
     }
+}
+
+/// Rows of panels, each row framed as one (so motion across a row shows: frames of a clip, a
+/// source above its transfer), every panel `size` pixels in `view`.
+pub fn film_strip(rows: &[Vec<Model>], view: View, size: u32) -> Pixmap {
+    let columns = rows.iter().map(Vec::len).max().unwrap_or(0).max(1);
+    let mut pixmap = Pixmap::new(size * columns as u32, size * rows.len().max(1) as u32).expect("non-zero size");
+    pixmap.fill(Color::from_rgba8(250, 250, 250, 255));
+    let options = RenderOptions { views: vec![view], size, ..Default::default() };
+    for (r, row) in rows.iter().enumerate() {
+        let Some(frame) = framing(row) else { continue };
+        for (c, model) in row.iter().enumerate() {
+            let origin = (c as f32 * size as f32, r as f32 * size as f32);
+            draw_framed(&mut pixmap, model, view, origin, &options, frame);
+        }
+    }
+    pixmap
 }
 
 fn draw_mesh(

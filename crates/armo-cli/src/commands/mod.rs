@@ -1,3 +1,4 @@
+pub mod animate;
 pub mod bench;
 pub mod convert;
 pub mod eval;
@@ -7,6 +8,7 @@ pub mod rig;
 pub mod skin;
 pub mod synth;
 pub mod train;
+pub mod transfer;
 pub mod view;
 
 use std::path::Path;

@@ -1,0 +1,252 @@
+//! Per-frame joint transforms from point motion: weighted Kabsch per joint, either free or with
+//! each joint pinned where its parent carries it (bones stay attached).
+
+use armo_core::{Skeleton, Skin};
+use glam::{Affine3A, Mat3, Vec3};
+
+/// Which vertices each joint moves, and how much (the skin inverted), and which vertices each
+/// joint's subtree moves at all.
+pub(crate) struct JointPoints {
+    per_joint: Vec<Vec<(u32, f32)>>,
+    /// Per joint: the vertices with weight on the joint or any joint below it.
+    per_subtree: Vec<Vec<u32>>,
+    /// Per joint: whether each joint is in its subtree (`in_subtree[j][k]`).
+    in_subtree: Vec<Vec<bool>>,
+    influences: Vec<Vec<(u32, f32)>>,
+}
+
+impl JointPoints {
+    pub(crate) fn new(skeleton: &Skeleton, skin: &Skin) -> Self {
+        let joints = skeleton.len();
+        let mut per_joint = vec![Vec::new(); joints];
+        let influences: Vec<Vec<(u32, f32)>> = skin
+            .influences
+            .iter()
+            .map(|list| list.iter().filter(|i| i.weight > 0.0).map(|i| (i.joint, i.weight)).collect())
+            .collect();
+        for (v, list) in influences.iter().enumerate() {
+            for &(j, w) in list {
+                per_joint[j as usize].push((v as u32, w));
+            }
+        }
+        let mut in_subtree = vec![vec![false; joints]; joints];
+        for k in 0..joints {
+            // Walk up from every joint, marking it in each ancestor's subtree.
+            let mut at = Some(k);
+            while let Some(a) = at {
+                in_subtree[a][k] = true;
+                at = skeleton.parents[a];
+            }
+        }
+        let per_subtree = (0..joints)
+            .map(|j| {
+                (0..influences.len() as u32)
+                    .filter(|&v| influences[v as usize].iter().any(|&(k, _)| in_subtree[j][k as usize]))
+                    .collect()
+            })
+            .collect();
+        Self { per_joint, per_subtree, in_subtree, influences }
+    }
+}
+
+/// The rotation `R` that best maps the weighted offsets `a` onto `b` (`Σ w |R a − b|²` least),
+/// from the cross-covariance `h = Σ w a bᵀ`; `None` when the SVD fails (non-finite input).
+fn best_rotation(h: Mat3) -> Option<Mat3> {
+    let m = faer::Mat::<f64>::from_fn(3, 3, |i, j| h.col(j)[i] as f64);
+    let svd = m.svd().ok()?;
+    let (u, v) = (svd.U(), svd.V());
+    let to_mat3 = |f: &dyn Fn(usize, usize) -> f64| {
+        Mat3::from_cols_array(&std::array::from_fn(|k| f(k % 3, k / 3) as f32))
+    };
+    let u = to_mat3(&|i, j| u[(i, j)]);
+    let v = to_mat3(&|i, j| v[(i, j)]);
+    // R = V · diag(1, 1, d) · Uᵀ, with d making it a proper rotation rather than a mirror.
+    let d = (v * u.transpose()).determinant().signum();
+    let r = v * Mat3::from_diagonal(Vec3::new(1.0, 1.0, d)) * u.transpose();
+    r.is_finite().then_some(r)
+}
+
+/// How joints may move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointMotion {
+    /// Each joint turns about its rest position as its parent carries it, so bones keep their
+    /// lengths and stay attached (the root also translates): what an animator keys.
+    Attached,
+    /// Each joint's transform is fitted alone: lower error, but bones may stretch or detach.
+    Free,
+}
+
+/// Sweeps of [`refine`] after the per-joint fit.
+const REFINE_SWEEPS: usize = 6;
+
+/// One frame's world transforms (bind → pose) of every joint such that the skinned `rest`
+/// points land near `moved`: each joint fitted to the points it weights, then [`refine`]d on
+/// the skinned error itself.
+pub(crate) fn fit_frame(
+    skeleton: &Skeleton,
+    order: &[usize],
+    joint_points: &JointPoints,
+    rest: &[Vec3],
+    moved: &[Vec3],
+    motion: JointMotion,
+) -> Vec<Affine3A> {
+    let mut world = per_joint_fit(skeleton, order, joint_points, rest, moved, motion);
+    for _ in 0..REFINE_SWEEPS {
+        refine(skeleton, order, joint_points, rest, moved, motion, &mut world);
+    }
+    world
+}
+
+/// One sweep of block coordinate descent on the skinned error `Σ_v |Σ_j w_vj M_j x_v − y_v|²`:
+/// for each joint, top-down, the rigid motion of its whole subtree (a turn about the joint;
+/// [`JointMotion::Free`] joints and the root may also shift) that lowers the error most with
+/// every other joint held, solved exactly by Kabsch on the vertices the subtree moves.
+fn refine(
+    skeleton: &Skeleton,
+    order: &[usize],
+    joint_points: &JointPoints,
+    rest: &[Vec3],
+    moved: &[Vec3],
+    motion: JointMotion,
+    world: &mut [Affine3A],
+) {
+    for &j in order {
+        let vertices = &joint_points.per_subtree[j];
+        if vertices.len() < 3 {
+            continue;
+        }
+        let in_subtree = &joint_points.in_subtree[j];
+        let pivot = world[j].transform_point3(skeleton.positions[j]);
+        // Per vertex: u = the subtree's part of the skinned position, relative to the pivot
+        // (scaled by the subtree's weight), and z = where that part should go.
+        let mut pairs = Vec::with_capacity(vertices.len());
+        for &v in vertices {
+            let x = rest[v as usize];
+            let (mut inside, mut outside, mut share) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+            for &(k, w) in &joint_points.influences[v as usize] {
+                let p = world[k as usize].transform_point3(x) * w;
+                if in_subtree[k as usize] {
+                    inside += p;
+                    share += w;
+                } else {
+                    outside += p;
+                }
+            }
+            pairs.push((inside - pivot * share, moved[v as usize] - outside - pivot * share));
+        }
+        let shifts = motion == JointMotion::Free || skeleton.parents[j].is_none();
+        let (cu, cz) = if shifts {
+            let n = pairs.len() as f32;
+            (pairs.iter().map(|p| p.0).sum::<Vec3>() / n, pairs.iter().map(|p| p.1).sum::<Vec3>() / n)
+        } else {
+            (Vec3::ZERO, Vec3::ZERO)
+        };
+        let h = pairs.iter().fold(Mat3::ZERO, |h, &(u, z)| h + outer(u - cu, z - cz));
+        let Some(r) = best_rotation(h) else { continue };
+        // u ↦ R(u − cu) + cz, as a world motion about the pivot.
+        let step = Affine3A::from_translation(pivot + cz)
+            * Affine3A::from_mat3(r)
+            * Affine3A::from_translation(-pivot - cu);
+        for (k, m) in world.iter_mut().enumerate() {
+            if in_subtree[k] {
+                *m = step * *m;
+            }
+        }
+    }
+}
+
+/// Each joint fitted alone to the points it weights. A joint without weight follows its parent
+/// (the root: all points).
+fn per_joint_fit(
+    skeleton: &Skeleton,
+    order: &[usize],
+    joint_points: &JointPoints,
+    rest: &[Vec3],
+    moved: &[Vec3],
+    motion: JointMotion,
+) -> Vec<Affine3A> {
+    let mut world = vec![Affine3A::IDENTITY; skeleton.len()];
+    let everything: Vec<(u32, f32)> = (0..rest.len() as u32).map(|v| (v, 1.0)).collect();
+    for &j in order {
+        let parent = skeleton.parents[j].map(|p| world[p]);
+        let points = &joint_points.per_joint[j];
+        let weight: f32 = points.iter().map(|p| p.1).sum();
+        // Fewer than about three vertices' worth of weight cannot fix a rotation.
+        let points = match (weight >= 3.0, parent) {
+            (true, _) => points.as_slice(),
+            (false, Some(parent)) => {
+                world[j] = parent;
+                continue;
+            }
+            (false, None) => everything.as_slice(),
+        };
+        let prior = parent.map_or(Mat3::IDENTITY, |p| Mat3::from(p.matrix3));
+        world[j] = match (motion, parent) {
+            (JointMotion::Attached, Some(parent)) => {
+                let pivot = skeleton.positions[j];
+                let moved_pivot = parent.transform_point3(pivot);
+                rotation_about(points, rest, moved, pivot, moved_pivot, prior)
+            }
+            _ => {
+                let (a, b) = centroids(points, rest, moved);
+                rotation_about(points, rest, moved, a, b, prior)
+            }
+        };
+    }
+    world
+}
+
+fn centroids(points: &[(u32, f32)], rest: &[Vec3], moved: &[Vec3]) -> (Vec3, Vec3) {
+    let (mut a, mut b, mut w) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+    for &(v, weight) in points {
+        a += rest[v as usize] * weight;
+        b += moved[v as usize] * weight;
+        w += weight;
+    }
+    (a / w, b / w)
+}
+
+/// `T(to) · R · T(−from)` with the `R` that best maps the points' offsets from `from` onto their
+/// moved offsets from `to`. A weak pull towards `prior` (the parent's rotation) settles what the
+/// points leave free, such as the twist of a thin limb.
+fn rotation_about(
+    points: &[(u32, f32)],
+    rest: &[Vec3],
+    moved: &[Vec3],
+    from: Vec3,
+    to: Vec3,
+    prior: Mat3,
+) -> Affine3A {
+    let mut h = Mat3::ZERO;
+    let mut spread = 0.0;
+    for &(v, w) in points {
+        let a = rest[v as usize] - from;
+        let b = moved[v as usize] - to;
+        h += outer(a * w, b);
+        spread += w * a.length_squared();
+    }
+    // The prior as three unit points mapped by `prior`: adds λ·priorᵀ to h.
+    h += prior.transpose() * (1e-3 * spread.max(f32::MIN_POSITIVE));
+    let r = best_rotation(h).unwrap_or(prior);
+    Affine3A::from_translation(to) * Affine3A::from_mat3(r) * Affine3A::from_translation(-from)
+}
+
+fn outer(a: Vec3, b: Vec3) -> Mat3 {
+    Mat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+
+    #[test]
+    fn best_rotation_recovers_a_rotation() {
+        let r = Mat3::from_quat(Quat::from_euler(glam::EulerRot::XYZ, 0.4, -1.1, 2.0));
+        let points = [Vec3::X, Vec3::Y * 2.0, Vec3::new(0.3, -0.2, 1.5), Vec3::new(-1.0, 0.5, 0.2)];
+        let h = points.iter().fold(Mat3::ZERO, |h, &a| h + outer(a, r * a));
+        let found = best_rotation(h).unwrap();
+        assert!(found.abs_diff_eq(r, 1e-5), "{found:?} vs {r:?}");
+        assert!((found.determinant() - 1.0).abs() < 1e-5);
+    }
+}
