@@ -29,7 +29,7 @@ while IFS=, read -r id file category; do
   for target in gt armo; do
     input="$shared/$file"; [ "$target" = armo ] && input="$out/rigged/$name.glb"
     if ! "$armo" transfer --source "$shared/$file" --target "$input" -o "$out/$target/$name.glb" --json "$@" \
-        2>"$out/$target/$name.err" | sed "s/^{/{\"id\":\"$id\",\"category\":\"$category\",/" >> "$out/$target.jsonl"; then
+        2>"$out/$target/$name.err" | sed "s|^{|{\"id\":\"$id\",\"category\":\"$category\",|" >> "$out/$target.jsonl"; then
       failed=$((failed + 1)); echo "transfer failed ($target): $file: $(cat "$out/$target/$name.err")"
     fi
   done

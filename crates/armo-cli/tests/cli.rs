@@ -67,7 +67,10 @@ fn bad_input_fails_cleanly_without_touching_the_output() {
 
 #[test]
 fn every_command_has_help() {
-    let commands = ["rig", "skin", "eval", "synth", "render", "view", "inspect", "convert", "bench", "train"];
+    let commands = [
+        "rig", "skin", "eval", "synth", "render", "view", "inspect", "convert", "bench", "train", "transfer",
+        "animate",
+    ];
     let mut all = vec![vec!["--help"]];
     all.extend(commands.iter().map(|c| vec![*c, "--help"]));
     for cmd in all {
@@ -382,5 +385,134 @@ fn rig_skin_and_convert_keep_textures_materials_and_animations() {
             r["clips"].as_array().unwrap().iter().map(|c| c["name"].clone()).collect()
         };
         assert_eq!(names(out), names(robot));
+    }
+}
+
+/// The skinned vertices of `model`'s clip `name` at every frame, read back from its file.
+fn clip_frames(model: &armo_core::Model, name: &str) -> Vec<Vec<armo_core::Vec3>> {
+    let rig = model.rig.as_ref().unwrap();
+    let clip = rig.animations.iter().find(|a| a.name == name).unwrap();
+    clip.poses.iter().map(|pose| armo_core::lbs::deform(&model.mesh.positions, &rig.skin, pose)).collect()
+}
+
+#[test]
+fn transfer_a_real_clip_and_sequences_from_anime_and_obj_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name);
+    // A real model's clip onto its own rig: the written clip, read back, moves the mesh as the
+    // source moves it, and the file plays in three.js.
+    let wuson = armo_testkit::shared_rigged_dir().join("assimp/wuson.glb");
+    let w = wuson.to_str().unwrap();
+    let out = d("wuson_run.glb");
+    let run =
+        armo(&["transfer", "--source", w, "--target", w, "-o", out.to_str().unwrap(), "--free", "--json"]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["correspondence"], "same mesh");
+    assert!(report["mean_error_percent"].as_f64().unwrap() < 0.5, "{report}");
+    let source = armo_io::read_sequence(&wuson, &Default::default()).unwrap();
+    let written = armo_io::read_model(&out).unwrap();
+    let frames = clip_frames(&written, "transfer");
+    assert_eq!(frames.len(), source.len());
+    let size = 1.0 / armo_core::Normalization::eval_space(&written.mesh).scale;
+    for (a, b) in frames.iter().zip(&source.frames) {
+        let mean = a.iter().zip(b).map(|(p, q)| p.distance(*q)).sum::<f32>() / a.len() as f32;
+        assert!(mean < 0.01 * size, "{mean} of {size}");
+    }
+    let check = &armo_testkit::motion_with_js(std::slice::from_ref(&out))[0];
+    assert_eq!(check["errors"], 0, "{check}");
+    let clips = check["clips"].as_array().unwrap();
+    assert_eq!(clips.len(), 4, "the source's three clips are kept beside the new one: {check}");
+    assert!(clips.iter().any(|c| c["name"] == "transfer"));
+
+    // A bent tube as .anime and as a folder of OBJ frames gives the same clip.
+    let tube = armo_testkit::rigged_tube(2.0, 21, 4);
+    let tube_glb = d("tube.glb");
+    armo_io::write_model(&tube, &tube_glb).unwrap();
+    let rig = tube.rig.as_ref().unwrap();
+    let bent: Vec<_> = (0..5)
+        .map(|f| {
+            let turn = armo_core::Vec3::Z * 0.15 * f as f32;
+            let rotations = vec![glam::Quat::from_scaled_axis(turn); 4];
+            armo_core::lbs::deform(
+                &tube.mesh.positions,
+                &rig.skin,
+                &armo_core::lbs::pose_transforms(&rig.skeleton, &rotations),
+            )
+        })
+        .collect();
+    let sequence = armo_core::MeshSequence::at_fps(tube.mesh.triangles.clone(), bent, 30.0);
+    armo_io::write_anime(&sequence, &d("bend.anime")).unwrap();
+    std::fs::create_dir(d("frames")).unwrap();
+    for (f, frame) in sequence.frames.iter().enumerate() {
+        let mesh = armo_core::Mesh::new(frame.clone(), sequence.triangles.clone());
+        armo_io::write_model(&armo_core::Model::unrigged(mesh), &d(&format!("frames/bend_{f}.obj"))).unwrap();
+    }
+    let mut clips = Vec::new();
+    for (source, out) in [("bend.anime", "from_anime.glb"), ("frames", "from_obj.glb")] {
+        let run = armo(&[
+            "transfer",
+            "--source",
+            d(source).to_str().unwrap(),
+            "--target",
+            tube_glb.to_str().unwrap(),
+            "-o",
+            d(out).to_str().unwrap(),
+            "--name",
+            "bend",
+        ]);
+        assert!(run.status.success(), "{}", text(&run.stderr));
+        clips.push(clip_frames(&armo_io::read_model(&d(out)).unwrap(), "bend"));
+    }
+    assert_eq!(clips[0].len(), 5);
+    for (a, b) in clips[0].iter().flatten().zip(clips[1].iter().flatten()) {
+        assert!(a.distance(*b) < 1e-3);
+    }
+    // Every vertex follows the bend: off by a small part of how far the tip travelled.
+    let largest = |a: &[armo_core::Vec3], b: &[armo_core::Vec3]| {
+        a.iter().zip(b).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max)
+    };
+    let (off, travel) =
+        (largest(&clips[0][4], &sequence.frames[4]), largest(&tube.mesh.positions, &sequence.frames[4]));
+    assert!(off < 0.1 * travel, "{off} vs {travel}");
+    let run = armo(&[
+        "animate",
+        d("from_anime.glb").to_str().unwrap(),
+        "--source",
+        d("bend.anime").to_str().unwrap(),
+        "-o",
+        d("strip.png").to_str().unwrap(),
+        "--frames",
+        "3",
+        "--size",
+        "64",
+    ]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    assert!(std::fs::read(d("strip.png")).unwrap().starts_with(b"\x89PNG"));
+
+    // Bad sources and targets: clear errors naming the file, no output.
+    let bytes = std::fs::read(d("bend.anime")).unwrap();
+    std::fs::write(d("cut.anime"), &bytes[..bytes.len() - 7]).unwrap();
+    let bare = d("bare.obj");
+    armo_io::write_model(&armo_core::Model::unrigged(tube.mesh.clone()), &bare).unwrap();
+    for (source, target, says) in [
+        (d("cut.anime"), tube_glb.clone(), "cut.anime"),
+        (d("bend.anime"), bare.clone(), "no rig"),
+        (d("nothing.anime"), tube_glb.clone(), "nothing.anime"),
+    ] {
+        let out = d("never.glb");
+        let run = armo(&[
+            "transfer",
+            "--source",
+            source.to_str().unwrap(),
+            "--target",
+            target.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!run.status.success());
+        let err = text(&run.stderr);
+        assert!(err.contains(says) && !err.contains("panicked"), "{err}");
+        assert!(!out.exists());
     }
 }

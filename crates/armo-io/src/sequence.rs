@@ -106,7 +106,11 @@ fn parse_anime(bytes: &[u8], fps: f32, limits: &Limits) -> Result<MeshSequence, 
     }
     let word = |i: usize| -> [u8; 4] { bytes[i..i + 4].try_into().expect("4 bytes") };
     let vec3 = |at: usize| {
-        Vec3::new(f32::from_le_bytes(word(at)), f32::from_le_bytes(word(at + 4)), f32::from_le_bytes(word(at + 8)))
+        Vec3::new(
+            f32::from_le_bytes(word(at)),
+            f32::from_le_bytes(word(at + 4)),
+            f32::from_le_bytes(word(at + 8)),
+        )
     };
     let first: Vec<Vec3> = (0..vertices).map(|v| vec3(12 + 12 * v)).collect();
     let faces_at = 12 + 12 * vertices;
@@ -154,7 +158,10 @@ fn read_obj_folder(folder: &Path, fps: f32, limits: &Limits) -> Result<MeshSeque
                 return Err(IoError::parse(
                     file,
                     "sequence",
-                    format!("its faces or vertex count differ from the first frame's ({})", files[0].display()),
+                    format!(
+                        "its faces or vertex count differ from the first frame's ({})",
+                        files[0].display()
+                    ),
                 ));
             }
             Some(_) => {}
@@ -192,7 +199,8 @@ fn natural_key(name: &str) -> Vec<(u64, String)> {
 fn bake_clip(path: &Path, name: Option<&str>) -> Result<MeshSequence, IoError> {
     let model = crate::read_model(path)?;
     let no_clip = |what: String| IoError::parse(path, "sequence", what);
-    let rig = model.rig.as_ref().ok_or_else(|| no_clip("the file has no rig, so no animation to bake".into()))?;
+    let rig =
+        model.rig.as_ref().ok_or_else(|| no_clip("the file has no rig, so no animation to bake".into()))?;
     let clip = match name {
         None => rig.animations.first().ok_or_else(|| no_clip("the file has no animation".into()))?,
         Some(name) => rig.animations.iter().find(|a| a.name == name).ok_or_else(|| {
@@ -215,7 +223,8 @@ mod tests {
 
     fn waving_triangles() -> MeshSequence {
         let base = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.5)];
-        let frames = (0..4).map(|f| base.iter().map(|&p| p + Vec3::Z * (f as f32 * 0.1) * p.x).collect()).collect();
+        let frames =
+            (0..4).map(|f| base.iter().map(|&p| p + Vec3::Z * (f as f32 * 0.1) * p.x).collect()).collect();
         MeshSequence::at_fps(vec![[0, 1, 2], [1, 3, 2]], frames, 30.0)
     }
 

@@ -178,7 +178,8 @@ fn draw_framed(
 /// source above its transfer), every panel `size` pixels in `view`.
 pub fn film_strip(rows: &[Vec<Model>], view: View, size: u32) -> Pixmap {
     let columns = rows.iter().map(Vec::len).max().unwrap_or(0).max(1);
-    let mut pixmap = Pixmap::new(size * columns as u32, size * rows.len().max(1) as u32).expect("non-zero size");
+    let mut pixmap =
+        Pixmap::new(size * columns as u32, size * rows.len().max(1) as u32).expect("non-zero size");
     pixmap.fill(Color::from_rgba8(250, 250, 250, 255));
     let options = RenderOptions { views: vec![view], size, ..Default::default() };
     for (r, row) in rows.iter().enumerate() {

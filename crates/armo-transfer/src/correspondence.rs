@@ -61,7 +61,8 @@ impl Correspondence {
         self.anchors
             .iter()
             .map(|(v, b)| {
-                let p = frame[v[0] as usize] * b[0] + frame[v[1] as usize] * b[1] + frame[v[2] as usize] * b[2];
+                let p =
+                    frame[v[0] as usize] * b[0] + frame[v[1] as usize] * b[1] + frame[v[2] as usize] * b[2];
                 self.target_space.invert(self.source_space.apply(p))
             })
             .collect()

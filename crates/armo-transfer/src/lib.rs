@@ -10,7 +10,7 @@
 mod correspondence;
 mod fit;
 
-use armo_core::{Animation, Model, MeshSequence, Normalization, Rig, lbs};
+use armo_core::{Animation, MeshSequence, Model, Normalization, Rig, lbs};
 use glam::Vec3;
 use rayon::prelude::*;
 use thiserror::Error;
@@ -60,7 +60,11 @@ pub struct MotionError {
 }
 
 /// Moves `target`'s rig the way `source` moves.
-pub fn transfer(target: &Model, source: &MeshSequence, options: &TransferOptions) -> Result<Transfer, TransferError> {
+pub fn transfer(
+    target: &Model,
+    source: &MeshSequence,
+    options: &TransferOptions,
+) -> Result<Transfer, TransferError> {
     let rig = target.rig.as_ref().ok_or(TransferError::NotRigged)?;
     let correspondence = Correspondence::new(&target.mesh, source).ok_or(TransferError::NoSourceSurface)?;
     // Each frame is fitted from the target's rest pose, which its skin binds, whatever pose

@@ -51,8 +51,8 @@ fn attached_joints_keep_bone_lengths_and_free_ones_fit_at_least_as_well() {
     let tube = rigged_tube(2.0, 41, 6);
     let source = bending(&tube, 8);
     let attached = transfer(&tube, &source, &TransferOptions::default()).unwrap();
-    let free =
-        transfer(&tube, &source, &TransferOptions { motion: JointMotion::Free, ..Default::default() }).unwrap();
+    let free = transfer(&tube, &source, &TransferOptions { motion: JointMotion::Free, ..Default::default() })
+        .unwrap();
     let skeleton = &tube.rig.as_ref().unwrap().skeleton;
     for pose in &attached.animation.poses {
         let posed = lbs::posed_skeleton(skeleton, pose);

@@ -43,7 +43,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let view = View::parse(&args.view).ok_or_else(|| anyhow!("unknown view {:?}; use front, side, top or three-quarter", args.view))?;
+    let view = View::parse(&args.view)
+        .ok_or_else(|| anyhow!("unknown view {:?}; use front, side, top or three-quarter", args.view))?;
     if !(16..=2048).contains(&args.size) || !(1..=64).contains(&args.frames) {
         bail!("--size must be 16 to 2048 and --frames 1 to 64");
     }
@@ -62,7 +63,8 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|&f| {
             let pose = &clip.poses[f];
-            let mesh = Mesh::new(lbs::deform(&model.mesh.positions, &rig.skin, pose), model.mesh.triangles.clone());
+            let mesh =
+                Mesh::new(lbs::deform(&model.mesh.positions, &rig.skin, pose), model.mesh.triangles.clone());
             let skeleton = lbs::posed_skeleton(&rig.skeleton, pose);
             Model { mesh, rig: Some(Rig::new(skeleton, rig.skin.clone())) }
         })

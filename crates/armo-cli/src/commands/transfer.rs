@@ -59,7 +59,8 @@ pub fn run(args: Args) -> Result<()> {
         motion: if args.free { JointMotion::Free } else { JointMotion::Attached },
         clip_name: args.name.clone(),
     };
-    let result = transfer(&target, &source, &options).map_err(|e| anyhow!("{}: {e}", args.target.display()))?;
+    let result =
+        transfer(&target, &source, &options).map_err(|e| anyhow!("{}: {e}", args.target.display()))?;
     let rig = target.rig.as_mut().expect("transfer checked the rig");
     rig.animations.retain(|a| a.name != args.name);
     rig.animations.push(result.animation);
@@ -77,7 +78,13 @@ pub fn run(args: Args) -> Result<()> {
             "mean_error_percent": e.mean, "still_error_percent": e.still,
             "max_frame_error_percent": e.per_frame.iter().copied().fold(0.0f32, f32::max),
         });
-        println!("{report}");
+        // A closed pipe (`| head`) ends the printing, not the run: the file is written.
+        use std::io::Write;
+        if let Err(e) = writeln!(std::io::stdout(), "{report}") {
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                return Err(e.into());
+            }
+        }
     }
     eprintln!(
         "wrote {} ({} frames, {kind}): mean vertex error {:.2}% of the model's size (standing still: {:.2}%)",

@@ -114,7 +114,8 @@ fn with_frames_between(keys: &[f32]) -> Vec<f32> {
     }
     let mut times = vec![keys[0]];
     for w in keys.windows(2) {
-        let steps = ((w[1] - w[0]) * MIN_FPS).ceil().clamp(1.0, 10_000.0) as usize;
+        // Keys already 1/30 s apart, give or take rounding, need no frame between them.
+        let steps = ((w[1] - w[0]) * MIN_FPS - 1e-3).ceil().clamp(1.0, 10_000.0) as usize;
         times.extend(
             (1..=steps)
                 .map(|k| if k == steps { w[1] } else { w[0] + (w[1] - w[0]) * k as f32 / steps as f32 }),
