@@ -516,3 +516,18 @@ fn transfer_a_real_clip_and_sequences_from_anime_and_obj_frames() {
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn convert_an_fbx_keeps_its_texture_materials_and_clip() {
+    let dir = tempfile::tempdir().unwrap();
+    let fbx = Path::new(env!("CARGO_MANIFEST_DIR")).join("../armo-io/tests/data/dino_swing.fbx");
+    let glb = dir.path().join("dino.glb");
+    let run = armo(&["convert", fbx.to_str().unwrap(), glb.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let report = &armo_testkit::check_glbs_with_js(&[glb])[0];
+    assert_eq!(report["errors"], 0, "{report}");
+    assert_eq!(report["materials"], serde_json::json!(["dino_eyes", "dino_skin"]));
+    assert_eq!(report["texturedPrimitives"], 1, "{report}");
+    assert_eq!(report["uvPrimitives"], 2, "{report}");
+    assert_eq!(report["clips"].as_array().unwrap().len(), 1, "{report}");
+}

@@ -8,8 +8,8 @@
 //!
 //! | format | read | write |
 //! |---|---|---|
-//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin | rigged GLB (docs/protocol §5) |
-//! | FBX binary and ASCII (`.fbx`) | mesh, skeleton, skin | – |
+//! | glTF 2.0 (`.gltf`, `.glb`) | mesh, skeleton, skin, UVs, colours, materials, textures, animations | rigged GLB (docs/protocol §5), all of those kept |
+//! | FBX binary and ASCII (`.fbx`) | mesh, skeleton, skin, UVs, materials, textures, animations | – |
 //! | OBJ, PLY, STL | mesh | OBJ |
 //! | RigNet (`.txt` beside an `.obj`) | skeleton, skin | skeleton, skin (+ OBJ) |
 //!

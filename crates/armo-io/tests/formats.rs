@@ -125,3 +125,71 @@ fn obj_keeps_its_uvs_normals_and_textured_materials_into_glb() {
     assert_eq!(report["texturedPrimitives"], 1);
     assert_eq!(report["materials"], serde_json::json!(["paint", "wood"]));
 }
+
+/// `dino_swing.fbx` and `dino_swing.glb` are one Blender 5 scene (the CC0 example dino,
+/// decimated, a checker texture, two materials, a 24-frame clip) exported both ways by
+/// tests/blender/make_fbx_fixture.py; the FBX must read as the glTF does.
+#[test]
+fn fbx_keeps_uvs_materials_textures_and_animation_as_its_gltf_twin() {
+    let fbx = read_model(&data("dino_swing.fbx")).unwrap();
+    let gltf = read_model(&data("dino_swing.glb")).unwrap();
+    // Looks: the same materials (by name), the texture image, UVs at every position.
+    let names = |m: &armo_core::Model| -> Vec<String> {
+        let mut n: Vec<String> = m
+            .mesh
+            .appearance
+            .as_ref()
+            .unwrap()
+            .materials
+            .iter()
+            .map(|v| v["name"].as_str().unwrap().to_owned())
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(names(&fbx), names(&gltf));
+    let looks = fbx.mesh.appearance.as_ref().unwrap();
+    assert_eq!(looks.images.len(), 1);
+    assert_eq!(looks.images[0].bytes, gltf.mesh.appearance.as_ref().unwrap().images[0].bytes);
+    let skin = looks.materials.iter().find(|m| m["name"] == "dino_skin").unwrap();
+    assert!(skin["pbrMetallicRoughness"]["baseColorTexture"]["index"].is_number(), "{skin}");
+    assert_eq!(fbx.mesh.groups.len(), 2);
+    let uv_at = |m: &armo_core::Model| -> std::collections::HashMap<[i32; 3], Vec<armo_core::Vec2>> {
+        let mut at = std::collections::HashMap::new();
+        for (p, uv) in m.mesh.positions.iter().zip(&m.mesh.uvs[0]) {
+            at.entry((*p * 1000.0).round().as_ivec3().to_array()).or_insert_with(Vec::new).push(*uv);
+        }
+        at
+    };
+    let (a, b) = (uv_at(&fbx), uv_at(&gltf));
+    assert_eq!(a.len(), b.len());
+    for (p, uvs) in &a {
+        for uv in uvs {
+            assert!(b[p].iter().any(|w| w.distance(*uv) < 1e-4), "uv {uv} at {p:?}: {:?}", b[p]);
+        }
+    }
+    // Motion: at every frame of the scene (24 a second) the clip holds every joint where the
+    // glTF's does. (Blender's glTF export starts its clip at frame 0, the FBX stack at frame 1;
+    // between frames the two formats interpolate differently, FBX curves against glTF's linear
+    // channels.)
+    let (fr, gr) = (fbx.rig.as_ref().unwrap(), gltf.rig.as_ref().unwrap());
+    let (fc, gc) = (&fr.animations[0], &gr.animations[0]);
+    assert_eq!(fr.animations.len(), 1);
+    let size = 1.0 / armo_core::Normalization::eval_space(&gltf.mesh).scale;
+    let mut compared = 0;
+    let frame = 1.0 / 24.0;
+    for (f, t) in fc.times.iter().enumerate() {
+        if ((t / frame).round() - t / frame).abs() > 1e-3 {
+            continue;
+        }
+        let Some(g) = gc.times.iter().position(|u| (u - t - frame).abs() < 1e-4) else { continue };
+        let fj = armo_core::lbs::posed_skeleton(&fr.skeleton, &fc.poses[f]);
+        let gj = armo_core::lbs::posed_skeleton(&gr.skeleton, &gc.poses[g]);
+        for (name, p) in fj.names.iter().zip(&fj.positions) {
+            let k = gj.names.iter().position(|n| n == name).unwrap();
+            assert!(p.distance(gj.positions[k]) < 1e-3 * size, "{name} at {t} s: {p} vs {}", gj.positions[k]);
+        }
+        compared += 1;
+    }
+    assert_eq!(compared, 24, "every frame of the scene compared");
+}
