@@ -34,6 +34,19 @@ while IFS=, read -r id file category; do
     fi
   done
 done < "$out/animated.csv"
+# Across meshes (the matched path): a clip of one model onto a related model, by its own rig
+# and rigged by armo.
+for pair in quaternius_monsters/flying_alpaking:quaternius_monsters/flying_alpaking_evolved \
+    quaternius_monsters/flying_armabee:quaternius_monsters/flying_armabee_evolved \
+    luanti_dmobs/panda:luanti_dmobs/panda1 luanti_mobs_mc/mobs_mc_zombie:luanti_mobs_mc/mobs_mc_villager_zombie \
+    luanti_animalia/animalia_wolf:luanti_animalia/animalia_fox luanti_mobs_mc/mobs_mc_skeleton:luanti_mobs_mc/mobs_mc_stray; do
+  a="${pair%%:*}"; b="${pair#*:}"
+  for target in gt armo; do
+    input="$shared/$b.glb"; [ "$target" = armo ] && input="$out/rigged/${b//\//__}.glb"
+    "$armo" transfer --source "$shared/$a.glb" --target "$input" -o "$out/$target/${b//\//__}_from_${a##*/}.glb" --json "$@" \
+      2>/dev/null | sed "s|^{|{\"pair\":\"$a -> $b\",\"rig\":\"$target\",|" >> "$out/pairs.jsonl" || failed=$((failed + 1))
+  done
+done
 echo "$(wc -l < "$out/animated.csv") animated models, $failed failures, ${SECONDS} s"
 node tests/js/check_glb.mjs "$out"/gt/*.glb "$out"/armo/*.glb > "$out/check.jsonl"
 python3 - "$out" <<'PY'
@@ -51,5 +64,12 @@ for target in ["gt", "armo"]:
     e = [r["mean_error_percent"] for r in rows]
     s = [r["still_error_percent"] for r in rows]
     print(f"| {target} | {len(rows)} | {st.mean(e):.2f} | {st.median(e):.2f} | {max(e):.2f} | {st.mean(s):.2f} |")
+print("| source → target | correspondence | own rig % | armo's rig % | standing still % |")
+print("|---|---|---|---|---|")
+pairs = {}
+for r in map(json.loads, open(f"{out}/pairs.jsonl")):
+    pairs.setdefault(r["pair"], {})[r["rig"]] = r
+for pair, r in pairs.items():
+    print(f"| {pair} | {r['gt']['correspondence']} | {r['gt']['mean_error_percent']:.2f} | {r['armo']['mean_error_percent']:.2f} | {r['gt']['still_error_percent']:.2f} |")
 sys.exit(1 if bad else 0)
 PY
