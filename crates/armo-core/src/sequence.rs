@@ -91,7 +91,7 @@ mod tests {
     use super::*;
 
     fn triangle_sequence(frames: usize) -> MeshSequence {
-        let base = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let base = [Vec3::ZERO, Vec3::X, Vec3::Y];
         let frames = (0..frames).map(|f| base.iter().map(|&p| p + Vec3::Z * f as f32).collect()).collect();
         MeshSequence::at_fps(vec![[0, 1, 2]], frames, 30.0)
     }

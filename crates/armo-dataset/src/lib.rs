@@ -1,4 +1,6 @@
-//! armo-dataset owns how armo stores many rigged models: Parquet files with one model per row, so
+//! armo-dataset owns armo's data sets: [`build`] makes one from a pile of rigged files (filters
+//! with reason codes, model space, labels, the 20:1 split; the paper's OmniRig pipeline), and this
+//! module stores many rigged models: Parquet files with one model per row, so
 //! a data set is a few large files instead of thousands of small ones, and training reads them
 //! column by column.
 //!
@@ -15,6 +17,8 @@
 //! | `parents` | list<i32> |
 //! | `skin_joints` | list<u16> (4 per vertex) |
 //! | `skin_weights` | list<f32> (4 per vertex) |
+
+pub mod build;
 
 use std::path::Path;
 use std::sync::Arc;

@@ -335,7 +335,7 @@ impl Looks {
             return Some(m);
         }
         let (pbr, fbx) = (&material.pbr, &material.fbx);
-        let value = |map: &ufbx::MaterialMap| map.has_value.then(|| map.value_vec4);
+        let value = |map: &ufbx::MaterialMap| map.has_value.then_some(map.value_vec4);
         let factor = |map: &ufbx::MaterialMap| value(map).map_or(1.0, |v| v.x);
         let (color, color_factor) = match value(&pbr.base_color) {
             Some(c) => (c, factor(&pbr.base_factor)),

@@ -87,27 +87,38 @@ impl Manifest {
         self.dir.join(&entry.file)
     }
 
-    /// Gives entries without a split one (the paper's 20:1 per category): within each
-    /// category, entries are ordered by a hash of their id and every 21st, starting with the
-    /// first, is `test`; the rest are `train`. Depends only on the ids, so adding a model to
-    /// one category never moves models of another.
+    /// Gives entries without a split one, by [`split_20_to_1`] over those entries.
     pub fn assign_missing_splits(&mut self) {
-        let hash = |id: &str| {
-            id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
-        };
-        let mut categories: Vec<String> = self.entries.iter().map(|e| e.category.clone()).collect();
-        categories.sort();
-        categories.dedup();
-        for category in categories {
-            let mut members: Vec<usize> = (0..self.entries.len())
-                .filter(|&i| self.entries[i].category == category && self.entries[i].split.is_none())
-                .collect();
-            members.sort_by_key(|&i| (hash(&self.entries[i].id), i));
-            for (rank, i) in members.into_iter().enumerate() {
-                self.entries[i].split = Some(if rank % 21 == 0 { "test" } else { "train" }.to_string());
-            }
+        let open: Vec<usize> = (0..self.entries.len()).filter(|&i| self.entries[i].split.is_none()).collect();
+        let keys: Vec<(&str, &str)> =
+            open.iter().map(|&i| (self.entries[i].id.as_str(), self.entries[i].category.as_str())).collect();
+        let tests = split_20_to_1(&keys);
+        for (&i, test) in open.iter().zip(tests) {
+            self.entries[i].split = Some(if test { "test" } else { "train" }.to_string());
         }
     }
+}
+
+/// The paper's 20:1 split per category, for `(id, category)` pairs: within each category the
+/// models are ordered by a hash of their id and every 21st, starting with the first, is a test
+/// model (`true`). Depends only on the ids, so adding a model to one category never moves models
+/// of another, and a category of one model still gets its test model.
+pub fn split_20_to_1(models: &[(&str, &str)]) -> Vec<bool> {
+    let hash = |id: &str| {
+        id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+    };
+    let mut categories: Vec<&str> = models.iter().map(|m| m.1).collect();
+    categories.sort_unstable();
+    categories.dedup();
+    let mut test = vec![false; models.len()];
+    for category in categories {
+        let mut members: Vec<usize> = (0..models.len()).filter(|&i| models[i].1 == category).collect();
+        members.sort_by_key(|&i| (hash(models[i].0), i));
+        for (rank, i) in members.into_iter().enumerate() {
+            test[i] = rank % 21 == 0;
+        }
+    }
+    test
 }
 
 #[cfg(test)]

@@ -222,7 +222,7 @@ mod tests {
     use super::*;
 
     fn waving_triangles() -> MeshSequence {
-        let base = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.5)];
+        let base = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.5)];
         let frames =
             (0..4).map(|f| base.iter().map(|&p| p + Vec3::Z * (f as f32 * 0.1) * p.x).collect()).collect();
         MeshSequence::at_fps(vec![[0, 1, 2], [1, 3, 2]], frames, 30.0)

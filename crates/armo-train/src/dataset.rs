@@ -17,8 +17,10 @@ pub fn load_real(path: &Path) -> Result<RealSplit, TrainError> {
         for shard in shards {
             let records =
                 armo_dataset::read_parquet(&shard).map_err(|e| TrainError::Config(e.to_string()))?;
+            // `armo dataset build` names its test shards test-NNNNN.parquet; any other shard trains.
+            let test = shard.file_name().is_some_and(|n| n.to_string_lossy().starts_with("test-"));
             for r in records.into_iter().filter(|r| r.model.rig.is_some()) {
-                split.train.push(r);
+                if test { split.test.push(r) } else { split.train.push(r) }
             }
         }
         return Ok(split);

@@ -29,15 +29,9 @@ impl JointPoints {
                 per_joint[j as usize].push((v as u32, w));
             }
         }
-        let mut in_subtree = vec![vec![false; joints]; joints];
-        for k in 0..joints {
-            // Walk up from every joint, marking it in each ancestor's subtree.
-            let mut at = Some(k);
-            while let Some(a) = at {
-                in_subtree[a][k] = true;
-                at = skeleton.parents[a];
-            }
-        }
+        let in_subtree: Vec<Vec<bool>> = (0..joints)
+            .map(|j| (0..joints).map(|k| k == j || skeleton.ancestors(k).any(|a| a == j)).collect())
+            .collect();
         let per_subtree = (0..joints)
             .map(|j| {
                 (0..influences.len() as u32)

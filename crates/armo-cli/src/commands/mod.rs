@@ -1,6 +1,7 @@
 pub mod animate;
 pub mod bench;
 pub mod convert;
+pub mod dataset;
 pub mod eval;
 pub mod inspect;
 pub mod render;

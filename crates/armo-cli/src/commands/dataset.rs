@@ -1,0 +1,256 @@
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use armo_dataset::build::{self, Filters};
+
+/// Build and look at training sets of rigged models (the paper's OmniRig pipeline).
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Subcommand)]
+enum Command {
+    Build(BuildArgs),
+    Merge(MergeArgs),
+    Stats(StatsArgs),
+}
+
+/// Turn folders of rigged files (.glb .gltf .fbx, RigNet _rig.txt) into a clean training set.
+///
+/// Every file is read (in parallel), checked and either kept — normalised to model space
+/// (longest side 2, centred; the transform is kept in index.csv), labelled, split 20:1 per
+/// category — or dropped with a reason: unreadable, no_skeleton, no_skin, poor_mesh,
+/// skin_mismatch, misaligned, unreasonable_skeleton, duplicate, reviewed (named by --reject).
+/// OUT gets train-NNNNN.parquet and test-NNNNN.parquet shards (schema: the armo-dataset crate;
+/// `armo train --data OUT` and pyarrow/DuckDB read them), index.csv, rejects.csv and report.md.
+/// A rerun skips files already done (OUT/.parts/); with --shard i/n a job does every n-th file
+/// and writes parts only, and `armo dataset merge OUT` joins all the jobs' parts.
+///
+/// Examples:
+///   armo dataset build --input ../shared/data/rigged --labels ../shared/data/rigged/manifest.csv --out data/
+///   armo dataset build --input models/ --out data/ --shard 3/16     # one job of a Slurm array
+///   armo dataset merge data/ && armo dataset stats data/
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+struct BuildArgs {
+    /// Folders (searched recursively) or files to read.
+    #[arg(long, required = true, num_args = 1..)]
+    input: Vec<PathBuf>,
+    /// The data set's folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// CSV with `file` and `category` columns (a manifest.csv is one); unlabelled files get a
+    /// guessed category, marked as a guess.
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// CSV with a `file` or `id` column: models a person rejected at review, dropped as `reviewed`.
+    #[arg(long)]
+    reject: Option<PathBuf>,
+    /// Do only the i-th of n parts of the files (0-based) and leave the joining to `merge`.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Models per Parquet shard.
+    #[arg(long, default_value_t = 256)]
+    per_shard: usize,
+    #[arg(long, default_value_t = Filters::default().min_triangles)]
+    min_triangles: usize,
+    #[arg(long, default_value_t = Filters::default().max_triangles)]
+    max_triangles: usize,
+    /// Largest share of vertices without weight.
+    #[arg(long, default_value_t = Filters::default().max_unweighted)]
+    max_unweighted: f32,
+    /// Farthest a joint may stand outside the mesh's box, as a share of the model's size.
+    #[arg(long, default_value_t = Filters::default().max_joint_outside)]
+    max_joint_outside: f32,
+    /// Fewest joints that move vertices (helpers that move none are not counted).
+    #[arg(long, default_value_t = Filters::default().min_joints)]
+    min_joints: usize,
+    /// Most joints that move vertices.
+    #[arg(long, default_value_t = Filters::default().max_joints)]
+    max_joints: usize,
+    /// Largest share of bones shorter than 0.1% of the model.
+    #[arg(long, default_value_t = Filters::default().max_zero_bones)]
+    max_zero_bones: f32,
+}
+
+/// Join the parts of a data set built by several `armo dataset build --shard i/n` jobs.
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The data set's folder (the jobs' --out).
+    out: PathBuf,
+    /// Models per Parquet shard.
+    #[arg(long, default_value_t = 256)]
+    per_shard: usize,
+}
+
+/// Counts of a built data set per category and split, and joint and triangle histograms, as markdown.
+#[derive(clap::Args)]
+struct StatsArgs {
+    /// The data set's folder.
+    dir: PathBuf,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    match args.command {
+        Command::Build(a) => build_set(a),
+        Command::Merge(a) => merge(&a.out, a.per_shard),
+        Command::Stats(a) => stats(&a.dir),
+    }
+}
+
+fn build_set(args: BuildArgs) -> Result<()> {
+    let shard = match &args.shard {
+        None => None,
+        Some(text) => {
+            let parsed = text
+                .split_once('/')
+                .and_then(|(i, n)| Some((i.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+            match parsed {
+                Some((i, n)) if n > 0 && i < n => Some((i, n)),
+                _ => bail!("--shard {text:?}: give I/N with 0 ≤ I < N, e.g. 0/4"),
+            }
+        }
+    };
+    let filters = Filters {
+        min_triangles: args.min_triangles,
+        max_triangles: args.max_triangles,
+        max_unweighted: args.max_unweighted,
+        max_joint_outside: args.max_joint_outside,
+        min_joints: args.min_joints,
+        max_joints: args.max_joints,
+        max_zero_bones: args.max_zero_bones,
+    };
+    let labels = match &args.labels {
+        Some(path) => build::read_labels(path)?,
+        None => HashMap::new(),
+    };
+    let reviewed = match &args.reject {
+        Some(path) => read_rejects(path)?,
+        None => HashSet::new(),
+    };
+    let mut files: Vec<(PathBuf, String)> = Vec::new();
+    for input in &args.input {
+        let root = if input.is_dir() {
+            input.clone()
+        } else {
+            input.parent().map(Path::to_path_buf).unwrap_or_default()
+        };
+        for file in build::scan(std::slice::from_ref(input))? {
+            let id = build::id_of(&file, &root);
+            files.push((file, id));
+        }
+    }
+    if let Some((i, n)) = shard {
+        files = files.into_iter().enumerate().filter(|(k, _)| k % n == i).map(|(_, f)| f).collect();
+    }
+    let bar = super::progress(files.len(), "reading");
+    let started = std::time::Instant::now();
+    let examined = build::examine_all(&files, &args.out, &labels, &reviewed, &filters, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    eprintln!(
+        "{} files, {examined} read now ({} done before) in {seconds:.1} s: {:.1} files/s",
+        files.len(),
+        files.len() - examined,
+        examined as f64 / seconds.max(1e-9)
+    );
+    if shard.is_some() {
+        eprintln!(
+            "parts written to {}; run `armo dataset merge {}` when every job is done",
+            args.out.join(".parts").display(),
+            args.out.display()
+        );
+        return Ok(());
+    }
+    merge(&args.out, args.per_shard)
+}
+
+fn read_rejects(path: &Path) -> Result<HashSet<String>> {
+    let mut reader =
+        csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let headers = reader.headers()?.clone();
+    let columns: Vec<usize> =
+        headers.iter().enumerate().filter(|(_, h)| *h == "file" || *h == "id").map(|(i, _)| i).collect();
+    if columns.is_empty() {
+        bail!("{}: needs a `file` or `id` column", path.display());
+    }
+    let mut out = HashSet::new();
+    for row in reader.records() {
+        let row = row.with_context(|| format!("{}: bad row", path.display()))?;
+        out.extend(columns.iter().filter_map(|&c| row.get(c)).filter(|v| !v.is_empty()).map(str::to_string));
+    }
+    Ok(out)
+}
+
+fn merge(out: &Path, per_shard: usize) -> Result<()> {
+    let summary = build::assemble(out, per_shard)?;
+    let dropped: usize = summary.rejected.iter().map(|r| r.1).sum();
+    eprintln!("kept {} models, dropped {dropped}:", summary.kept);
+    for (reason, n) in &summary.rejected {
+        eprintln!("  {reason:<22} {n}");
+    }
+    eprintln!(
+        "wrote {} shards, index.csv, rejects.csv and report.md to {}",
+        summary.shards.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+fn stats(dir: &Path) -> Result<()> {
+    let path = dir.join("index.csv");
+    let mut reader = csv::Reader::from_path(&path)
+        .with_context(|| format!("{}: no data set here (build one first)", path.display()))?;
+    let headers = reader.headers()?.clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("{}: no column {name}", path.display()))
+    };
+    let (category, split, joints, triangles) =
+        (col("category")?, col("split")?, col("deforming_joints")?, col("triangles")?);
+    let mut counts: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
+    let joint_buckets = [(2, 4), (5, 8), (9, 16), (17, 32), (33, 64), (65, 100), (101, usize::MAX)];
+    let triangle_buckets =
+        [(0, 100), (101, 1_000), (1_001, 10_000), (10_001, 100_000), (100_001, usize::MAX)];
+    let (mut by_joints, mut by_triangles) =
+        (vec![0usize; joint_buckets.len()], vec![0usize; triangle_buckets.len()]);
+    for row in reader.records() {
+        let row = row?;
+        let c = counts.entry(row[category].to_string()).or_default();
+        if &row[split] == "test" {
+            c.1 += 1
+        } else {
+            c.0 += 1
+        }
+        let bucket = |v: usize, b: &[(usize, usize)]| b.iter().position(|&(lo, hi)| v >= lo && v <= hi);
+        if let Some(k) = row[joints].parse().ok().and_then(|v| bucket(v, &joint_buckets)) {
+            by_joints[k] += 1;
+        }
+        if let Some(k) = row[triangles].parse().ok().and_then(|v| bucket(v, &triangle_buckets)) {
+            by_triangles[k] += 1;
+        }
+    }
+    let range = |(lo, hi): (usize, usize)| {
+        if hi == usize::MAX { format!("> {}", lo - 1) } else { format!("{lo}–{hi}") }
+    };
+    println!("| category | train | test |\n|---|---|---|");
+    let (mut train, mut test) = (0, 0);
+    for (c, (a, b)) in &counts {
+        println!("| {c} | {a} | {b} |");
+        (train, test) = (train + a, test + b);
+    }
+    println!("| all | {train} | {test} |\n\n| joints moving vertices | models |\n|---|---|");
+    for (b, n) in joint_buckets.iter().zip(&by_joints) {
+        println!("| {} | {n} |", range(*b));
+    }
+    println!("\n| triangles | models |\n|---|---|");
+    for (b, n) in triangle_buckets.iter().zip(&by_triangles) {
+        println!("| {} | {n} |", range(*b));
+    }
+    Ok(())
+}

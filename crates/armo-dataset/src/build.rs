@@ -1,0 +1,526 @@
+//! Building a training set from a pile of rigged files (the paper's OmniRig pipeline, §3.1):
+//! each file is read, checked against filters that each have a reason code, normalised to model
+//! space (docs/protocol §1, the transform kept), labelled (from a labels file, else a marked
+//! guess), deduplicated by geometry, split 20:1 per category, and written as Parquet shards with
+//! an index. Work is kept per file under `OUT/.parts/`, so a rerun skips what is done and the
+//! jobs of `--shard i/n` build one set together before [`assemble`] joins them.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use armo_core::{LabelledModel, Model, Normalization, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{DataError, read_parquet, write_parquet};
+
+/// Thresholds of the filters (defaults as documented on each).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Filters {
+    /// Fewest triangles (10).
+    pub min_triangles: usize,
+    /// Most triangles (500,000).
+    pub max_triangles: usize,
+    /// Largest share of vertices without skin weight (0.05).
+    pub max_unweighted: f32,
+    /// Farthest a joint may lie outside the mesh's box, as a share of its longest side (0.1).
+    pub max_joint_outside: f32,
+    /// Fewest and most joints that move vertices, after non-influencing helpers are left out (2, 100).
+    pub min_joints: usize,
+    pub max_joints: usize,
+    /// Largest share of bones of (almost) zero length (0.2; shorter than 0.1% of the model; a
+    /// single such bone is always allowed).
+    pub max_zero_bones: f32,
+}
+
+impl Default for Filters {
+    fn default() -> Self {
+        Self {
+            min_triangles: 10,
+            max_triangles: 500_000,
+            max_unweighted: 0.05,
+            max_joint_outside: 0.1,
+            min_joints: 2,
+            max_joints: 100,
+            max_zero_bones: 0.2,
+        }
+    }
+}
+
+/// What happened to one input file: kept (with its facts) or dropped for a reason.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Outcome {
+    pub file: String,
+    pub id: String,
+    /// `None`: kept. Otherwise one of `unreadable`, `no_skeleton`, `no_skin`, `poor_mesh`,
+    /// `skin_mismatch`, `misaligned`, `unreasonable_skeleton`, `duplicate`, `reviewed`.
+    pub rejected: Option<String>,
+    pub detail: String,
+    pub category: String,
+    /// `labels` when the labels file named it, `guess` otherwise.
+    pub category_source: String,
+    pub vertices: usize,
+    pub triangles: usize,
+    pub joints: usize,
+    pub deforming_joints: usize,
+    /// The model-space transform: `(p − center) · scale`.
+    pub center: [f32; 3],
+    pub scale: f32,
+    /// Order-independent hash of the model-space geometry (duplicates share it).
+    pub geometry_hash: u64,
+    /// Things a person should look at: `stands_tall` (an animal taller than long: on its tail or
+    /// side?), `lies_flat` (a character lower than 0.6 of its depth: lying down?),
+    /// `upside_down` (most end joints below the root in a character).
+    pub flags: Vec<String>,
+}
+
+/// The files under `inputs` that carry a rig (glTF, GLB, FBX, RigNet `.txt`), sorted.
+pub fn scan(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, DataError> {
+    let mut files = Vec::new();
+    let mut stack: Vec<PathBuf> = inputs.to_vec();
+    while let Some(path) = stack.pop() {
+        let meta = std::fs::symlink_metadata(&path)
+            .map_err(|e| armo_io::IoError::Io { path: path.clone(), source: e })?;
+        if meta.is_dir() {
+            for entry in std::fs::read_dir(&path)
+                .map_err(|e| armo_io::IoError::Io { path: path.clone(), source: e })?
+            {
+                let entry = entry.map_err(|e| armo_io::IoError::Io { path: path.clone(), source: e })?;
+                stack.push(entry.path());
+            }
+        } else if meta.is_file() && is_rig_file(&path) {
+            files.push(path);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+fn is_rig_file(path: &Path) -> bool {
+    let rignet = path.extension().is_some_and(|e| e == "txt")
+        && path.file_stem().is_some_and(|s| s.to_string_lossy().ends_with(armo_io::RIGNET_SUFFIX));
+    armo_io::is_rigged_file(path) || rignet
+}
+
+/// Labels: model file (relative to an input folder, or its stem) → category; a `manifest.csv`
+/// (columns `file` and `category`) is a labels file.
+pub fn read_labels(path: &Path) -> Result<HashMap<String, String>, DataError> {
+    let fail = |message: String| DataError::Format { path: path.display().to_string(), message };
+    let mut reader = csv::Reader::from_path(path).map_err(|e| fail(e.to_string()))?;
+    let headers = reader.headers().map_err(|e| fail(e.to_string()))?.clone();
+    let column = |name: &str| {
+        headers.iter().position(|h| h == name).ok_or_else(|| fail(format!("no column {name:?}")))
+    };
+    let (file, category) = (column("file")?, column("category")?);
+    let mut labels = HashMap::new();
+    for row in reader.records() {
+        let row = row.map_err(|e| fail(e.to_string()))?;
+        if let (Some(f), Some(c)) = (row.get(file), row.get(category)) {
+            labels.insert(f.to_string(), c.to_string());
+        }
+    }
+    Ok(labels)
+}
+
+/// The id of `file` found under `root`: its path without extension, `/`-separated.
+pub fn id_of(file: &Path, root: &Path) -> String {
+    let relative = file.strip_prefix(root).unwrap_or(file);
+    relative.with_extension("").to_string_lossy().replace('\\', "/")
+}
+
+/// Reads and checks one file. Never panics on a bad file: every failure is an outcome.
+pub fn examine(
+    file: &Path,
+    id: &str,
+    labels: &HashMap<String, String>,
+    filters: &Filters,
+) -> (Outcome, Option<LabelledModel>) {
+    let mut outcome = Outcome {
+        file: file.display().to_string(),
+        id: id.to_string(),
+        rejected: None,
+        detail: String::new(),
+        category: String::new(),
+        category_source: String::new(),
+        vertices: 0,
+        triangles: 0,
+        joints: 0,
+        deforming_joints: 0,
+        center: [0.0; 3],
+        scale: 1.0,
+        geometry_hash: 0,
+        flags: Vec::new(),
+    };
+    let reject = |mut o: Outcome, code: &str, detail: String| {
+        o.rejected = Some(code.to_string());
+        o.detail = detail;
+        (o, None)
+    };
+    let model = match armo_io::read_model(file) {
+        Ok(m) => m,
+        Err(e) => return reject(outcome, "unreadable", e.to_string()),
+    };
+    let mesh = &model.mesh;
+    (outcome.vertices, outcome.triangles) = (mesh.vertex_count(), mesh.triangles.len());
+    let Some(rig) = &model.rig else {
+        return reject(outcome, "no_skeleton", "the file has no skeleton".into());
+    };
+    outcome.joints = rig.skeleton.len();
+    let used = rig.skin.joints_used(rig.skeleton.len());
+    outcome.deforming_joints = used.iter().filter(|&&u| u).count();
+    if outcome.deforming_joints == 0 {
+        return reject(outcome, "no_skin", "no vertex has a skin weight".into());
+    }
+    let degenerate = mesh.triangles.iter().filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]).count();
+    if outcome.triangles < filters.min_triangles || outcome.triangles > filters.max_triangles {
+        let detail = format!(
+            "{} triangles, outside {}..={}",
+            outcome.triangles, filters.min_triangles, filters.max_triangles
+        );
+        return reject(outcome, "poor_mesh", detail);
+    }
+    if degenerate * 2 > outcome.triangles {
+        let detail = format!("{degenerate} of {} triangles are degenerate", outcome.triangles);
+        return reject(outcome, "poor_mesh", detail);
+    }
+    let unweighted = rig.skin.unweighted_count() as f32 / outcome.vertices.max(1) as f32;
+    if unweighted > filters.max_unweighted {
+        return reject(
+            outcome,
+            "skin_mismatch",
+            format!("{:.0}% of vertices have no weight", 100.0 * unweighted),
+        );
+    }
+    let space = Normalization::model_space(mesh);
+    let size = 2.0 / space.scale;
+    let (lo, hi) = mesh.bounds().expect("a valid mesh has vertices");
+    let outside = rig
+        .skeleton
+        .positions
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| **u)
+        .map(|(p, _)| (lo - *p).max(*p - hi).max(Vec3::ZERO).length())
+        .fold(0.0f32, f32::max);
+    if outside > filters.max_joint_outside * size {
+        return reject(
+            outcome,
+            "misaligned",
+            format!("a joint lies {:.0}% of the model's size outside its box", 100.0 * outside / size),
+        );
+    }
+    if outcome.deforming_joints < filters.min_joints || outcome.deforming_joints > filters.max_joints {
+        let detail = format!(
+            "{} joints move vertices, outside {}..={}",
+            outcome.deforming_joints, filters.min_joints, filters.max_joints
+        );
+        return reject(outcome, "unreasonable_skeleton", detail);
+    }
+    let bones: Vec<f32> = rig
+        .skeleton
+        .bones()
+        .map(|(p, c)| rig.skeleton.positions[p].distance(rig.skeleton.positions[c]))
+        .collect();
+    let zero = bones.iter().filter(|&&l| l < 1e-3 * size).count();
+    // One coincident helper is common in small rigs; more than that and a share are not.
+    if zero >= 2 && zero as f32 > filters.max_zero_bones * bones.len() as f32 {
+        return reject(
+            outcome,
+            "unreasonable_skeleton",
+            format!("{zero} of {} bones have no length", bones.len()),
+        );
+    }
+    let normalized = normalize(&model, &space);
+    outcome.center = space.center.to_array();
+    outcome.scale = space.scale;
+    outcome.geometry_hash = geometry_hash(&normalized.mesh.positions);
+    let key = labels.get(&outcome.file).or_else(|| labels.get(id)).or_else(|| {
+        // A manifest's `file` column is relative to its folder: match the file's tail.
+        labels.iter().find(|(k, _)| outcome.file.ends_with(&format!("/{k}"))).map(|(_, c)| c)
+    });
+    (outcome.category, outcome.category_source) = match key {
+        Some(c) => (c.clone(), "labels".into()),
+        None => (guess_category(&normalized), "guess".into()),
+    };
+    outcome.flags = orientation_flags(&normalized, &outcome.category);
+    let record = LabelledModel {
+        id: id.to_string(),
+        category: outcome.category.clone(),
+        source: outcome.file.clone(),
+        model: normalized,
+    };
+    (outcome, Some(record))
+}
+
+/// `model` in model space by `space` (mesh, joints; the skin and clips' frames unchanged but the
+/// clips dropped: a training set holds rest poses).
+fn normalize(model: &Model, space: &Normalization) -> Model {
+    let mut out = model.clone();
+    out.mesh = armo_core::Mesh::new(space.apply_all(&model.mesh.positions), model.mesh.triangles.clone());
+    if let Some(rig) = &mut out.rig {
+        rig.skeleton.positions = space.apply_all(&rig.skeleton.positions);
+        rig.animations.clear();
+    }
+    out
+}
+
+/// FNV-1a over the sorted, millimetre-quantised (in model space) positions.
+fn geometry_hash(positions: &[Vec3]) -> u64 {
+    let mut keys: Vec<[i32; 3]> =
+        positions.iter().map(|p| (*p * 1000.0).round().as_ivec3().to_array()).collect();
+    keys.sort_unstable();
+    keys.iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+}
+
+/// A rough category from the shape, for files no label names (marked `guess`): tall and
+/// narrow with many joints a character, long and low an animal, else `other`.
+fn guess_category(model: &Model) -> String {
+    let (lo, hi) = model.mesh.bounds().expect("valid mesh");
+    let e = hi - lo;
+    let joints = model.rig.as_ref().map_or(0, |r| r.skeleton.len());
+    let guess = if e.y > 1.3 * e.x.max(e.z) {
+        if joints >= 30 { "complex_character" } else { "simple_character" }
+    } else if e.x.max(e.z) > 1.3 * e.y {
+        "animal"
+    } else {
+        "other"
+    };
+    guess.to_string()
+}
+
+/// Flags for a person to check, from the model-space mesh and skeleton (y up).
+fn orientation_flags(model: &Model, category: &str) -> Vec<String> {
+    let mut flags = Vec::new();
+    let (lo, hi) = model.mesh.bounds().expect("valid mesh");
+    let e = hi - lo;
+    let character = category.ends_with("_character");
+    // An animal is longer than it is tall; a character taller than it is deep (its width may
+    // be its arm span).
+    if category == "animal" && e.y > e.x.max(e.z) {
+        flags.push("stands_tall".to_string());
+    }
+    if character && e.y < 0.6 * e.z {
+        flags.push("lies_flat".to_string());
+    }
+    if character && let Some(rig) = &model.rig {
+        let s = &rig.skeleton;
+        let children = s.children();
+        let ends: Vec<usize> = (0..s.len()).filter(|&j| children[j].is_empty()).collect();
+        if let Some(&root) = s.roots().first() {
+            let below = ends.iter().filter(|&&j| s.positions[j].y < s.positions[root].y).count();
+            // Feet and hands below the root: fine; head and hands above and nothing below is not.
+            if !ends.is_empty() && below * 4 < ends.len() && s.positions[root].y > 0.3 {
+                flags.push("upside_down".to_string());
+            }
+        }
+    }
+    flags
+}
+
+/// Where a file's outcome (and, when kept, its model) is kept between runs.
+fn part_paths(out: &Path, id: &str) -> (PathBuf, PathBuf) {
+    let name: String =
+        id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let hash = id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+    let stem = format!("{name}-{hash:016x}");
+    let parts = out.join(".parts");
+    (parts.join(format!("{stem}.json")), parts.join(format!("{stem}.parquet")))
+}
+
+/// Examines `files` (path, id) in parallel (models in `reviewed`, by id or file, are dropped), skipping those a previous run finished, and
+/// keeps each outcome under `OUT/.parts/`. `progress` is called once per file.
+pub fn examine_all(
+    files: &[(PathBuf, String)],
+    out: &Path,
+    labels: &HashMap<String, String>,
+    reviewed: &std::collections::HashSet<String>,
+    filters: &Filters,
+    progress: &(dyn Fn() + Sync),
+) -> Result<usize, DataError> {
+    std::fs::create_dir_all(out.join(".parts"))
+        .map_err(|e| armo_io::IoError::Io { path: out.to_owned(), source: e })?;
+    let done = files
+        .par_iter()
+        .map(|(file, id)| {
+            let (json, parquet) = part_paths(out, id);
+            if json.is_file() {
+                progress();
+                return Ok(0);
+            }
+            let (mut outcome, mut record) = examine(file, id, labels, filters);
+            if outcome.rejected.is_none() && (reviewed.contains(id) || reviewed.contains(&outcome.file)) {
+                (outcome.rejected, outcome.detail, record) =
+                    (Some("reviewed".into()), "rejected at review".into(), None);
+            }
+            if let Some(record) = record {
+                write_parquet(&parquet, std::slice::from_ref(&record), 1)?;
+            }
+            let text = serde_json::to_vec(&outcome).expect("outcomes serialise");
+            // The outcome is written last: a part with its JSON is complete.
+            armo_io::write_atomic(&json, |w| w.write_all(&text))?;
+            progress();
+            Ok(1)
+        })
+        .collect::<Result<Vec<usize>, DataError>>()?;
+    Ok(done.iter().sum())
+}
+
+/// What [`assemble`] wrote.
+#[derive(Debug, Default)]
+pub struct Summary {
+    pub kept: usize,
+    /// Per reason code, the files dropped.
+    pub rejected: Vec<(String, usize)>,
+    /// (category, train, test).
+    pub per_category: Vec<(String, usize, usize)>,
+    pub shards: Vec<PathBuf>,
+}
+
+/// Joins every part under `OUT/.parts/` into the data set: drops geometry duplicates (the
+/// first id in order is kept), splits 20:1 per category, writes `train-NNNNN.parquet` and
+/// `test-NNNNN.parquet` shards of `per_shard` models, `index.csv` (one row per kept model),
+/// `rejects.csv` and `report.md`.
+pub fn assemble(out: &Path, per_shard: usize) -> Result<Summary, DataError> {
+    let parts = out.join(".parts");
+    let io = |e: std::io::Error| DataError::Io(armo_io::IoError::Io { path: parts.clone(), source: e });
+    let mut outcomes: Vec<Outcome> = Vec::new();
+    for entry in std::fs::read_dir(&parts).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let bytes = armo_io::read_bytes(&path)?;
+            let outcome: Outcome = serde_json::from_slice(&bytes).map_err(|e| DataError::Format {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            outcomes.push(outcome);
+        }
+    }
+    outcomes.sort_by(|a, b| a.id.cmp(&b.id));
+    let mut first_of: HashMap<u64, String> = HashMap::new();
+    for o in outcomes.iter_mut().filter(|o| o.rejected.is_none()) {
+        if let Some(first) = first_of.get(&o.geometry_hash) {
+            o.rejected = Some("duplicate".into());
+            o.detail = format!("the same geometry as {first}");
+        } else {
+            first_of.insert(o.geometry_hash, o.id.clone());
+        }
+    }
+    let kept: Vec<&Outcome> = outcomes.iter().filter(|o| o.rejected.is_none()).collect();
+    let keys: Vec<(&str, &str)> = kept.iter().map(|o| (o.id.as_str(), o.category.as_str())).collect();
+    let test = armo_io::manifest::split_20_to_1(&keys);
+    let mut summary = Summary { kept: kept.len(), ..Summary::default() };
+    let mut index = csv::Writer::from_writer(Vec::new());
+    index
+        .write_record([
+            "id",
+            "file",
+            "category",
+            "category_source",
+            "split",
+            "shard",
+            "vertices",
+            "triangles",
+            "joints",
+            "deforming_joints",
+            "center_x",
+            "center_y",
+            "center_z",
+            "scale",
+            "flags",
+        ])
+        .map_err(|e| DataError::Format { path: "index.csv".into(), message: e.to_string() })?;
+    for split in ["train", "test"] {
+        let members: Vec<&Outcome> =
+            kept.iter().zip(&test).filter(|(_, t)| (**t) == (split == "test")).map(|(o, _)| *o).collect();
+        for (k, chunk) in members.chunks(per_shard.max(1)).enumerate() {
+            let shard = out.join(format!("{split}-{k:05}.parquet"));
+            let mut records = Vec::with_capacity(chunk.len());
+            for o in chunk {
+                let (_, parquet) = part_paths(out, &o.id);
+                records.extend(read_parquet(&parquet)?);
+                index
+                    .write_record([
+                        o.id.clone(),
+                        o.file.clone(),
+                        o.category.clone(),
+                        o.category_source.clone(),
+                        split.to_string(),
+                        shard.file_name().unwrap().to_string_lossy().into_owned(),
+                        o.vertices.to_string(),
+                        o.triangles.to_string(),
+                        o.joints.to_string(),
+                        o.deforming_joints.to_string(),
+                        o.center[0].to_string(),
+                        o.center[1].to_string(),
+                        o.center[2].to_string(),
+                        o.scale.to_string(),
+                        o.flags.join(" "),
+                    ])
+                    .map_err(|e| DataError::Format { path: "index.csv".into(), message: e.to_string() })?;
+            }
+            write_parquet(&shard, &records, 64)?;
+            summary.shards.push(shard);
+        }
+    }
+    let index = index
+        .into_inner()
+        .map_err(|e| DataError::Format { path: "index.csv".into(), message: e.to_string() })?;
+    armo_io::write_atomic(&out.join("index.csv"), |w| w.write_all(&index))?;
+    let mut rejects = csv::Writer::from_writer(Vec::new());
+    let mut reasons: HashMap<String, usize> = HashMap::new();
+    let csv_error = |e: csv::Error| DataError::Format { path: "rejects.csv".into(), message: e.to_string() };
+    rejects.write_record(["file", "reason", "detail"]).map_err(csv_error)?;
+    for o in outcomes.iter() {
+        if let Some(reason) = &o.rejected {
+            rejects.write_record([o.file.as_str(), reason, &o.detail]).map_err(csv_error)?;
+            *reasons.entry(reason.clone()).or_default() += 1;
+        }
+    }
+    let rejects = rejects
+        .into_inner()
+        .map_err(|e| DataError::Format { path: "rejects.csv".into(), message: e.to_string() })?;
+    armo_io::write_atomic(&out.join("rejects.csv"), |w| w.write_all(&rejects))?;
+    summary.rejected = reasons.into_iter().collect();
+    summary.rejected.sort();
+    let mut categories: HashMap<&str, (usize, usize)> = HashMap::new();
+    for (o, &t) in kept.iter().zip(&test) {
+        let c = categories.entry(o.category.as_str()).or_default();
+        if t { c.1 += 1 } else { c.0 += 1 }
+    }
+    summary.per_category = categories.into_iter().map(|(c, (a, b))| (c.to_string(), a, b)).collect();
+    summary.per_category.sort();
+    let report = report(&summary, &outcomes);
+    armo_io::write_atomic(&out.join("report.md"), |w| w.write_all(report.as_bytes()))?;
+    Ok(summary)
+}
+
+fn report(summary: &Summary, outcomes: &[Outcome]) -> String {
+    let mut r = format!(
+        "# Data set\n\n{} files read: {} kept, {} dropped.\n\n",
+        outcomes.len(),
+        summary.kept,
+        outcomes.len() - summary.kept
+    );
+    r += "| dropped because | files |\n|---|---|\n";
+    for (reason, n) in &summary.rejected {
+        r += &format!("| {reason} | {n} |\n");
+    }
+    r += "\n| category | train | test |\n|---|---|---|\n";
+    for (c, train, test) in &summary.per_category {
+        r += &format!("| {c} | {train} | {test} |\n");
+    }
+    let guessed = outcomes.iter().filter(|o| o.rejected.is_none() && o.category_source == "guess").count();
+    let flagged: Vec<&Outcome> =
+        outcomes.iter().filter(|o| o.rejected.is_none() && !o.flags.is_empty()).collect();
+    r += &format!(
+        "\n{guessed} categories are guesses (no label named the file). {} models are flagged for a look:\n\n",
+        flagged.len()
+    );
+    for o in flagged {
+        r += &format!("- `{}`: {}\n", o.id, o.flags.join(", "));
+    }
+    r
+}

@@ -1,0 +1,79 @@
+//! Building a data set from a folder of good, duplicated and hostile files.
+
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+use armo_dataset::build::{Filters, assemble, examine_all, id_of, scan};
+use armo_dataset::read_parquet;
+
+fn build(input: &Path, out: &Path, shard: Option<(usize, usize)>) -> usize {
+    let files: Vec<_> = scan(&[input.to_path_buf()])
+        .unwrap()
+        .into_iter()
+        .map(|f| {
+            let id = id_of(&f, input);
+            (f, id)
+        })
+        .collect();
+    let files: Vec<_> = files
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.is_none_or(|(i, n)| k % n == i))
+        .map(|(_, f)| f)
+        .collect();
+    let labels = HashMap::from([("good/tube_a.glb".to_string(), "other".to_string())]);
+    examine_all(&files, out, &labels, &HashSet::new(), &Filters::default(), &|| {}).unwrap()
+}
+
+#[test]
+fn a_build_keeps_good_models_drops_bad_ones_with_reasons_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir_all(input.join("good")).unwrap();
+    std::fs::create_dir_all(input.join("bad")).unwrap();
+    for (name, rings, joints) in [("tube_a", 9, 3), ("tube_b", 13, 4), ("tube_c", 17, 5)] {
+        let tube = armo_testkit::rigged_tube(1.0 + rings as f32 * 0.1, rings, joints);
+        armo_io::write_model(&tube, &input.join(format!("good/{name}.glb"))).unwrap();
+    }
+    std::fs::copy(input.join("good/tube_b.glb"), input.join("good/tube_b_copy.glb")).unwrap();
+    let bytes = std::fs::read(input.join("good/tube_a.glb")).unwrap();
+    std::fs::write(input.join("bad/truncated.glb"), &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::write(
+        input.join("bad/random.glb"),
+        (0..4000u32).map(|i| (i * 7919 % 251) as u8).collect::<Vec<_>>(),
+    )
+    .unwrap();
+    std::fs::write(input.join("bad/empty.fbx"), b"").unwrap();
+    std::fs::write(input.join("bad/nan_rig.txt"), "joints root nan 0 0\nroot root\n").unwrap();
+    let unrigged = armo_core::Model::unrigged(armo_testkit::rigged_tube(1.0, 5, 2).mesh);
+    armo_io::write_model(&unrigged, &input.join("bad/bare.glb")).unwrap();
+
+    let out = dir.path().join("set");
+    assert_eq!(build(&input, &out, None), 9);
+    let summary = assemble(&out, 2).unwrap();
+    assert_eq!(summary.kept, 3, "{summary:?}");
+    let reasons: HashMap<String, usize> = summary.rejected.iter().cloned().collect();
+    assert_eq!(reasons.get("duplicate"), Some(&1), "{reasons:?}");
+    assert_eq!(reasons.get("no_skeleton"), Some(&1), "{reasons:?}");
+    assert_eq!(reasons.get("unreadable"), Some(&4), "{reasons:?}");
+    // Every kept row reads back, in model space.
+    let rows: Vec<_> = summary.shards.iter().flat_map(|s| read_parquet(s).unwrap()).collect();
+    assert_eq!(rows.len(), 3);
+    for row in &rows {
+        let (lo, hi) = row.model.mesh.bounds().unwrap();
+        assert!(((hi - lo).max_element() - 2.0).abs() < 1e-4 && (lo + hi).length() < 1e-4);
+    }
+    let index = std::fs::read_to_string(out.join("index.csv")).unwrap();
+    assert!(index.contains("good/tube_a,") && index.contains(",other,labels,"), "{index}");
+    assert!(index.contains(",guess,"), "unlabelled models get a guess, marked: {index}");
+    let rejects = std::fs::read_to_string(out.join("rejects.csv")).unwrap();
+    for name in ["truncated.glb", "random.glb", "empty.fbx", "nan_rig.txt", "bare.glb", "tube_b_copy.glb"] {
+        assert!(rejects.contains(name), "{name} missing from {rejects}");
+    }
+    // A rerun does nothing again; two half jobs and a merge give the same set.
+    assert_eq!(build(&input, &out, None), 0);
+    let halves = dir.path().join("halves");
+    assert_eq!(build(&input, &halves, Some((0, 2))) + build(&input, &halves, Some((1, 2))), 9);
+    assemble(&halves, 2).unwrap();
+    assert_eq!(std::fs::read_to_string(halves.join("index.csv")).unwrap(), index);
+}
