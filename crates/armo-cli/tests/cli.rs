@@ -69,7 +69,7 @@ fn bad_input_fails_cleanly_without_touching_the_output() {
 fn every_command_has_help() {
     let commands = [
         "rig", "skin", "eval", "synth", "render", "view", "inspect", "convert", "bench", "train", "transfer",
-        "animate",
+        "animate", "dataset",
     ];
     let mut all = vec![vec!["--help"]];
     all.extend(commands.iter().map(|c| vec![*c, "--help"]));
