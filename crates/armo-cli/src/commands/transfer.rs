@@ -80,10 +80,10 @@ pub fn run(args: Args) -> Result<()> {
         });
         // A closed pipe (`| head`) ends the printing, not the run: the file is written.
         use std::io::Write;
-        if let Err(e) = writeln!(std::io::stdout(), "{report}") {
-            if e.kind() != std::io::ErrorKind::BrokenPipe {
-                return Err(e.into());
-            }
+        if let Err(e) = writeln!(std::io::stdout(), "{report}")
+            && e.kind() != std::io::ErrorKind::BrokenPipe
+        {
+            return Err(e.into());
         }
     }
     eprintln!(
