@@ -234,10 +234,16 @@ pub fn examine(
     outcome.center = space.center.to_array();
     outcome.scale = space.scale;
     outcome.geometry_hash = geometry_hash(&normalized.mesh.positions);
-    let key = labels.get(&outcome.file).or_else(|| labels.get(id)).or_else(|| {
-        // A manifest's `file` column is relative to its folder: match the file's tail.
-        labels.iter().find(|(k, _)| outcome.file.ends_with(&format!("/{k}"))).map(|(_, c)| c)
-    });
+    let relative = match file.extension() {
+        Some(ext) => format!("{id}.{}", ext.to_string_lossy()),
+        None => id.to_string(),
+    };
+    let key = labels.get(&relative).or_else(|| labels.get(&outcome.file)).or_else(|| labels.get(id)).or_else(
+        || {
+            // A manifest's `file` column is relative to its folder: match the file's tail.
+            labels.iter().find(|(k, _)| outcome.file.ends_with(&format!("/{k}"))).map(|(_, c)| c)
+        },
+    );
     (outcome.category, outcome.category_source) = match key {
         Some(c) => (c.clone(), "labels".into()),
         None => (guess_category(&normalized), "guess".into()),

@@ -30,7 +30,7 @@ enum Command {
 /// and writes parts only, and `armo dataset merge OUT` joins all the jobs' parts.
 ///
 /// Examples:
-///   armo dataset build --input ../shared/data/rigged --labels ../shared/data/rigged/manifest.csv --out data/
+///   armo dataset build --input ../shared/data/rigged gen/ --labels ../shared/data/rigged/manifest.csv gen/manifest.csv --out data/
 ///   armo dataset build --input models/ --out data/ --shard 3/16     # one job of a Slurm array
 ///   armo dataset merge data/ && armo dataset stats data/
 #[derive(clap::Args)]
@@ -42,10 +42,10 @@ struct BuildArgs {
     /// The data set's folder.
     #[arg(long)]
     out: PathBuf,
-    /// CSV with `file` and `category` columns (a manifest.csv is one); unlabelled files get a
-    /// guessed category, marked as a guess.
-    #[arg(long)]
-    labels: Option<PathBuf>,
+    /// CSVs with `file` and `category` columns (a manifest.csv is one; `file` relative to the
+    /// input folder); files no label names get a guessed category, marked as a guess.
+    #[arg(long, num_args = 1..)]
+    labels: Vec<PathBuf>,
     /// CSV with a `file` or `id` column: models a person rejected at review, dropped as `reviewed`.
     #[arg(long)]
     reject: Option<PathBuf>,
@@ -123,10 +123,10 @@ fn build_set(args: BuildArgs) -> Result<()> {
         max_joints: args.max_joints,
         max_zero_bones: args.max_zero_bones,
     };
-    let labels = match &args.labels {
-        Some(path) => build::read_labels(path)?,
-        None => HashMap::new(),
-    };
+    let mut labels = HashMap::new();
+    for path in &args.labels {
+        labels.extend(build::read_labels(path)?);
+    }
     let reviewed = match &args.reject {
         Some(path) => read_rejects(path)?,
         None => HashSet::new(),
