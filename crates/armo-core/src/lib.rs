@@ -30,3 +30,9 @@ pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLER
 pub use space::Normalization;
 pub use union_find::UnionFind;
 pub use weld::Welded;
+
+/// 64-bit FNV-1a of `bytes`: the stable hash armo derives splits, seeds and ids from (it must
+/// not change between versions or platforms, which `std`'s hashers do not promise).
+pub fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}

@@ -28,8 +28,8 @@ pub struct Filters {
     /// Fewest and most joints that move vertices, after non-influencing helpers are left out (2, 100).
     pub min_joints: usize,
     pub max_joints: usize,
-    /// Largest share of bones of (almost) zero length (0.2; shorter than 0.1% of the model; a
-    /// single such bone is always allowed).
+    /// Largest share of bones (to joints that move vertices) of (almost) zero length (0.2;
+    /// shorter than 0.1% of the model; a single such bone is always allowed).
     pub max_zero_bones: f32,
 }
 
@@ -102,7 +102,7 @@ fn is_rig_file(path: &Path) -> bool {
     armo_io::is_rigged_file(path) || rignet
 }
 
-/// Labels: model file (relative to an input folder, or its stem) → category; a `manifest.csv`
+/// Labels: model file (relative to an input folder) → category; a `manifest.csv`
 /// (columns `file` and `category`) is a labels file.
 pub fn read_labels(path: &Path) -> Result<HashMap<String, String>, DataError> {
     let fail = |message: String| DataError::Format { path: path.display().to_string(), message };
@@ -122,10 +122,56 @@ pub fn read_labels(path: &Path) -> Result<HashMap<String, String>, DataError> {
     Ok(labels)
 }
 
+/// The label of `file` (id `id`): by its path under its input folder (`id` with the file's
+/// extension), then by shorter and shorter tails of that path (a labels file written for a
+/// folder below the input), then by the full path or the bare id.
+fn label_of<'a>(labels: &'a HashMap<String, String>, file: &Path, id: &str) -> Option<&'a String> {
+    let relative = match file.extension().map(|e| e.to_string_lossy()) {
+        Some(ext) if !id.ends_with(&format!(".{ext}")) => format!("{id}.{ext}"),
+        _ => id.to_string(),
+    };
+    let mut tail = relative.as_str();
+    loop {
+        if let Some(c) = labels.get(tail) {
+            return Some(c);
+        }
+        match tail.split_once('/') {
+            Some((_, rest)) => tail = rest,
+            None => break,
+        }
+    }
+    labels.get(&file.display().to_string()).or_else(|| labels.get(id))
+}
+
 /// The id of `file` found under `root`: its path without extension, `/`-separated.
 pub fn id_of(file: &Path, root: &Path) -> String {
     let relative = file.strip_prefix(root).unwrap_or(file);
     relative.with_extension("").to_string_lossy().replace('\\', "/")
+}
+
+/// `(file, id)` for every `(file, root)` (each file found under its root), the ids made unique:
+/// files whose ids collide (`a.fbx` beside `a.glb`, one path under two inputs) keep their
+/// extension, then a number.
+pub fn unique_ids(files: Vec<(PathBuf, PathBuf)>) -> Vec<(PathBuf, String)> {
+    let ids: Vec<String> = files.iter().map(|(f, root)| id_of(f, root)).collect();
+    let mut count: HashMap<&str, usize> = HashMap::new();
+    ids.iter().for_each(|id| *count.entry(id.as_str()).or_default() += 1);
+    let mut taken = std::collections::HashSet::new();
+    let mut out = Vec::with_capacity(files.len());
+    for ((file, _), id) in files.iter().zip(&ids) {
+        let mut unique = id.clone();
+        if count[id.as_str()] > 1 {
+            unique = format!("{id}.{}", file.extension().unwrap_or_default().to_string_lossy());
+        }
+        let base = unique.clone();
+        let mut n = 2;
+        while !taken.insert(unique.clone()) {
+            unique = format!("{base}~{n}");
+            n += 1;
+        }
+        out.push((file.clone(), unique));
+    }
+    out
 }
 
 /// Reads and checks one file. Never panics on a bad file: every failure is an outcome.
@@ -216,9 +262,12 @@ pub fn examine(
         );
         return reject(outcome, "unreasonable_skeleton", detail);
     }
+    // Bones to joints that move vertices: a helper on its parent (an IK target, a control root)
+    // is common and harmless, as in the joint count.
     let bones: Vec<f32> = rig
         .skeleton
         .bones()
+        .filter(|&(_, c)| used[c])
         .map(|(p, c)| rig.skeleton.positions[p].distance(rig.skeleton.positions[c]))
         .collect();
     let zero = bones.iter().filter(|&&l| l < 1e-3 * size).count();
@@ -234,16 +283,7 @@ pub fn examine(
     outcome.center = space.center.to_array();
     outcome.scale = space.scale;
     outcome.geometry_hash = geometry_hash(&normalized.mesh.positions);
-    let relative = match file.extension() {
-        Some(ext) => format!("{id}.{}", ext.to_string_lossy()),
-        None => id.to_string(),
-    };
-    let key = labels.get(&relative).or_else(|| labels.get(&outcome.file)).or_else(|| labels.get(id)).or_else(
-        || {
-            // A manifest's `file` column is relative to its folder: match the file's tail.
-            labels.iter().find(|(k, _)| outcome.file.ends_with(&format!("/{k}"))).map(|(_, c)| c)
-        },
-    );
+    let key = label_of(labels, file, id);
     (outcome.category, outcome.category_source) = match key {
         Some(c) => (c.clone(), "labels".into()),
         None => (guess_category(&normalized), "guess".into()),
@@ -275,10 +315,7 @@ fn geometry_hash(positions: &[Vec3]) -> u64 {
     let mut keys: Vec<[i32; 3]> =
         positions.iter().map(|p| (*p * 1000.0).round().as_ivec3().to_array()).collect();
     keys.sort_unstable();
-    keys.iter()
-        .flatten()
-        .flat_map(|v| v.to_le_bytes())
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
+    armo_core::fnv1a(keys.iter().flatten().flat_map(|v| v.to_le_bytes()))
 }
 
 /// A rough category from the shape, for files no label names (marked `guess`): tall and
@@ -330,24 +367,41 @@ fn orientation_flags(model: &Model, category: &str) -> Vec<String> {
 fn part_paths(out: &Path, id: &str) -> (PathBuf, PathBuf) {
     let name: String =
         id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
-    let hash = id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+    let hash = armo_core::fnv1a(id.bytes());
     let stem = format!("{name}-{hash:016x}");
     let parts = out.join(".parts");
     (parts.join(format!("{stem}.json")), parts.join(format!("{stem}.parquet")))
 }
 
-/// Examines `files` (path, id) in parallel (models in `reviewed`, by id or file, are dropped), skipping those a previous run finished, and
-/// keeps each outcome under `OUT/.parts/`. `progress` is called once per file.
+/// Examines `files` (path, id) in parallel, skipping those a previous run finished, and keeps
+/// each outcome under `OUT/.parts/`. A folder built with other filters or labels is refused, so
+/// parts never mix settings. `progress` is called once per file.
 pub fn examine_all(
     files: &[(PathBuf, String)],
     out: &Path,
     labels: &HashMap<String, String>,
-    reviewed: &std::collections::HashSet<String>,
     filters: &Filters,
     progress: &(dyn Fn() + Sync),
 ) -> Result<usize, DataError> {
-    std::fs::create_dir_all(out.join(".parts"))
-        .map_err(|e| armo_io::IoError::Io { path: out.to_owned(), source: e })?;
+    let parts = out.join(".parts");
+    std::fs::create_dir_all(&parts).map_err(|e| armo_io::IoError::Io { path: out.to_owned(), source: e })?;
+    let mut sorted: Vec<(&String, &String)> = labels.iter().collect();
+    sorted.sort();
+    let settings = serde_json::to_vec_pretty(&serde_json::json!({ "filters": filters, "labels": sorted }))
+        .expect("settings serialise");
+    let settings_path = parts.join("settings.json");
+    match armo_io::read_bytes(&settings_path) {
+        Ok(before) if before != settings => {
+            return Err(DataError::Format {
+                path: out.display().to_string(),
+                message: "was built with other filters or labels; remove its .parts folder to start over, \
+                          or choose another --out"
+                    .into(),
+            });
+        }
+        Ok(_) => {}
+        Err(_) => armo_io::write_atomic(&settings_path, |w| w.write_all(&settings))?,
+    }
     let done = files
         .par_iter()
         .map(|(file, id)| {
@@ -356,11 +410,7 @@ pub fn examine_all(
                 progress();
                 return Ok(0);
             }
-            let (mut outcome, mut record) = examine(file, id, labels, filters);
-            if outcome.rejected.is_none() && (reviewed.contains(id) || reviewed.contains(&outcome.file)) {
-                (outcome.rejected, outcome.detail, record) =
-                    (Some("reviewed".into()), "rejected at review".into(), None);
-            }
+            let (outcome, record) = examine(file, id, labels, filters);
             if let Some(record) = record {
                 write_parquet(&parquet, std::slice::from_ref(&record), 1)?;
             }
@@ -385,26 +435,46 @@ pub struct Summary {
     pub shards: Vec<PathBuf>,
 }
 
-/// Joins every part under `OUT/.parts/` into the data set: drops geometry duplicates (the
-/// first id in order is kept), splits 20:1 per category, writes `train-NNNNN.parquet` and
-/// `test-NNNNN.parquet` shards of `per_shard` models, `index.csv` (one row per kept model),
-/// `rejects.csv` and `report.md`.
-pub fn assemble(out: &Path, per_shard: usize) -> Result<Summary, DataError> {
+/// Joins the parts under `OUT/.parts/` into the data set (only those of `only`'s ids when
+/// given: the files of this build), drops models named in `reviewed` (by id or file) and
+/// geometry duplicates (the first id in order is kept), splits 20:1 per category, and writes
+/// `train-NNNNN.parquet` and `test-NNNNN.parquet` shards of `per_shard` models (older shards
+/// removed), `index.csv` (one row per kept model), `rejects.csv` and `report.md`.
+pub fn assemble(
+    out: &Path,
+    per_shard: usize,
+    reviewed: &std::collections::HashSet<String>,
+    only: Option<&std::collections::HashSet<String>>,
+) -> Result<Summary, DataError> {
     let parts = out.join(".parts");
     let io = |e: std::io::Error| DataError::Io(armo_io::IoError::Io { path: parts.clone(), source: e });
     let mut outcomes: Vec<Outcome> = Vec::new();
     for entry in std::fs::read_dir(&parts).map_err(io)? {
         let path = entry.map_err(io)?.path();
-        if path.extension().is_some_and(|e| e == "json") {
+        if path.extension().is_some_and(|e| e == "json") && !path.ends_with("settings.json") {
             let bytes = armo_io::read_bytes(&path)?;
             let outcome: Outcome = serde_json::from_slice(&bytes).map_err(|e| DataError::Format {
                 path: path.display().to_string(),
                 message: e.to_string(),
             })?;
-            outcomes.push(outcome);
+            if only.is_none_or(|ids| ids.contains(&outcome.id)) {
+                outcomes.push(outcome);
+            }
         }
     }
     outcomes.sort_by(|a, b| a.id.cmp(&b.id));
+    for o in outcomes.iter_mut().filter(|o| o.rejected.is_none()) {
+        if reviewed.contains(&o.id) || reviewed.contains(&o.file) {
+            (o.rejected, o.detail) = (Some("reviewed".into()), "rejected at review".into());
+        }
+    }
+    for entry in std::fs::read_dir(out).map_err(io)? {
+        let path = entry.map_err(io)?.path();
+        let name = path.file_name().unwrap_or_default().to_string_lossy().into_owned();
+        if (name.starts_with("train-") || name.starts_with("test-")) && name.ends_with(".parquet") {
+            std::fs::remove_file(&path).map_err(io)?;
+        }
+    }
     let mut first_of: HashMap<u64, String> = HashMap::new();
     for o in outcomes.iter_mut().filter(|o| o.rejected.is_none()) {
         if let Some(first) = first_of.get(&o.geometry_hash) {

@@ -3,18 +3,12 @@
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use armo_dataset::build::{Filters, assemble, examine_all, id_of, scan};
+use armo_dataset::build::{Filters, assemble, examine_all, scan, unique_ids};
 use armo_dataset::read_parquet;
 
 fn build(input: &Path, out: &Path, shard: Option<(usize, usize)>) -> usize {
-    let files: Vec<_> = scan(&[input.to_path_buf()])
-        .unwrap()
-        .into_iter()
-        .map(|f| {
-            let id = id_of(&f, input);
-            (f, id)
-        })
-        .collect();
+    let found = scan(&[input.to_path_buf()]).unwrap().into_iter().map(|f| (f, input.to_path_buf())).collect();
+    let files = unique_ids(found);
     let files: Vec<_> = files
         .into_iter()
         .enumerate()
@@ -22,7 +16,7 @@ fn build(input: &Path, out: &Path, shard: Option<(usize, usize)>) -> usize {
         .map(|(_, f)| f)
         .collect();
     let labels = HashMap::from([("good/tube_a.glb".to_string(), "other".to_string())]);
-    examine_all(&files, out, &labels, &HashSet::new(), &Filters::default(), &|| {}).unwrap()
+    examine_all(&files, out, &labels, &Filters::default(), &|| {}).unwrap()
 }
 
 #[test]
@@ -50,7 +44,7 @@ fn a_build_keeps_good_models_drops_bad_ones_with_reasons_and_resumes() {
 
     let out = dir.path().join("set");
     assert_eq!(build(&input, &out, None), 9);
-    let summary = assemble(&out, 2).unwrap();
+    let summary = assemble(&out, 2, &HashSet::new(), None).unwrap();
     assert_eq!(summary.kept, 3, "{summary:?}");
     let reasons: HashMap<String, usize> = summary.rejected.iter().cloned().collect();
     assert_eq!(reasons.get("duplicate"), Some(&1), "{reasons:?}");
@@ -74,6 +68,17 @@ fn a_build_keeps_good_models_drops_bad_ones_with_reasons_and_resumes() {
     assert_eq!(build(&input, &out, None), 0);
     let halves = dir.path().join("halves");
     assert_eq!(build(&input, &halves, Some((0, 2))) + build(&input, &halves, Some((1, 2))), 9);
-    assemble(&halves, 2).unwrap();
+    assemble(&halves, 2, &HashSet::new(), None).unwrap();
     assert_eq!(std::fs::read_to_string(halves.join("index.csv")).unwrap(), index);
+    // A model rejected at review leaves the set; other filters need a fresh folder.
+    let summary = assemble(&out, 2, &HashSet::from(["good/tube_c".to_string()]), None).unwrap();
+    assert_eq!(summary.kept, 2);
+    assert!(!std::fs::read_to_string(out.join("index.csv")).unwrap().contains("tube_c"));
+    let strict = Filters { min_triangles: 1000, ..Filters::default() };
+    let files = unique_ids(vec![(input.join("good/tube_a.glb"), input.clone())]);
+    assert!(examine_all(&files, &out, &HashMap::new(), &strict, &|| {}).is_err());
+    // Two files of one name get ids with their extensions.
+    let ids =
+        unique_ids(vec![(input.join("x/a.glb"), input.clone()), (input.join("x/a.fbx"), input.clone())]);
+    assert_eq!(ids.iter().map(|(_, id)| id.as_str()).collect::<Vec<_>>(), ["x/a.glb", "x/a.fbx"]);
 }

@@ -444,8 +444,14 @@ fn bake_stacks(
         if !(duration.is_finite() && duration > 0.0) {
             continue;
         }
-        let frames = (duration * fps - 1e-6).ceil() as usize + 1;
-        if frames > frames_left || frames * joints.len() > transforms {
+        // In f64 first: a hostile frame rate or duration must not wrap the count.
+        let wanted = (duration * fps - 1e-6).ceil() + 1.0;
+        if !(wanted.is_finite() && wanted >= 2.0) || wanted > frames_left as f64 {
+            warnings.push(format!("animation {name:?} skipped: too long to bake"));
+            continue;
+        }
+        let frames = wanted as usize;
+        if frames * joints.len() > transforms {
             warnings.push(format!("animation {name:?} skipped: too long to bake"));
             continue;
         }

@@ -39,7 +39,9 @@ pub use gltf_io::read::gltf_from_bytes;
 pub use gltf_io::write::{GlbOptions, glb_bytes};
 pub use limits::Limits;
 pub use rignet::{RIGNET_SUFFIX, mesh_path_for, parse_rig, rig_text};
-pub use sequence::{SequenceOptions, anime_bytes, read_sequence, write_anime};
+pub use sequence::{
+    MAX_SEQUENCE_FRAMES, MAX_SEQUENCE_POSITIONS, SequenceOptions, anime_bytes, read_sequence, write_anime,
+};
 
 /// A model as read from a file, with what the reader noticed but could repair.
 #[derive(Clone, Debug, Default)]

@@ -104,9 +104,7 @@ impl Manifest {
 /// model (`true`). Depends only on the ids, so adding a model to one category never moves models
 /// of another, and a category of one model still gets its test model.
 pub fn split_20_to_1(models: &[(&str, &str)]) -> Vec<bool> {
-    let hash = |id: &str| {
-        id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
-    };
+    let hash = |id: &str| armo_core::fnv1a(id.bytes());
     let mut categories: Vec<&str> = models.iter().map(|m| m.1).collect();
     categories.sort_unstable();
     categories.dedup();

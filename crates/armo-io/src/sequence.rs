@@ -14,7 +14,10 @@ use crate::limits::{Limits, read_regular_file};
 use crate::{IoError, write_atomic};
 
 /// Most vertex positions (frames × vertices) a sequence may hold: 1.2 GB of positions.
-const MAX_SEQUENCE_POSITIONS: usize = 100_000_000;
+pub const MAX_SEQUENCE_POSITIONS: usize = 100_000_000;
+/// Most frames a sequence may hold (almost six minutes at 30 frames/s): what follows it (a
+/// target's vertices per frame) grows with the frames, not only with the file.
+pub const MAX_SEQUENCE_FRAMES: usize = 10_000;
 
 /// How to read a sequence.
 #[derive(Clone, Debug)]
@@ -93,8 +96,10 @@ fn parse_anime(bytes: &[u8], fps: f32, limits: &Limits) -> Result<MeshSequence, 
         return Err(format!("{frames} frames of {vertices} vertices: nothing to play"));
     }
     limits.check_mesh(vertices, triangles)?;
-    if frames.saturating_mul(vertices) > MAX_SEQUENCE_POSITIONS {
-        return Err(format!("{frames} frames × {vertices} vertices is more than armo holds"));
+    if frames > MAX_SEQUENCE_FRAMES || frames.saturating_mul(vertices) > MAX_SEQUENCE_POSITIONS {
+        return Err(format!(
+            "{frames} frames × {vertices} vertices is more than armo holds (at most {MAX_SEQUENCE_FRAMES} frames)"
+        ));
     }
     let expected = 12 + 12 * (vertices * frames + triangles);
     if bytes.len() != expected {
@@ -140,6 +145,10 @@ fn read_obj_folder(folder: &Path, fps: f32, limits: &Limits) -> Result<MeshSeque
     if files.is_empty() {
         return Err(IoError::parse(folder, "sequence", "the folder holds no .obj frames"));
     }
+    if files.len() > MAX_SEQUENCE_FRAMES {
+        let message = format!("{} frames, more than the {MAX_SEQUENCE_FRAMES} armo holds", files.len());
+        return Err(IoError::parse(folder, "sequence", message));
+    }
     let mut triangles = None;
     let mut frames = Vec::with_capacity(files.len());
     let mut positions = 0usize;
@@ -175,8 +184,8 @@ fn frames_len(frames: &[Vec<Vec3>]) -> usize {
     frames.first().map_or(0, Vec::len)
 }
 
-/// Digits compare as numbers, the rest as text.
-fn natural_key(name: &str) -> Vec<(u64, String)> {
+/// Digits compare as numbers, the rest as text; names equal so (`f01`, `f1`) then by the name.
+fn natural_key(name: &str) -> (Vec<(u64, String)>, String) {
     let mut key = Vec::new();
     let mut chars = name.chars().peekable();
     while let Some(&c) = chars.peek() {
@@ -191,7 +200,7 @@ fn natural_key(name: &str) -> Vec<(u64, String)> {
         }
         key.push(if digits { (run.parse().unwrap_or(u64::MAX), String::new()) } else { (0, run) });
     }
-    key
+    (key, name.to_string())
 }
 
 /// The clip `name` (or the first) of the animated rigged file at `path`, its mesh moved by its
@@ -208,6 +217,17 @@ fn bake_clip(path: &Path, name: Option<&str>) -> Result<MeshSequence, IoError> {
             no_clip(format!("no animation named {name:?} (it has {names:?})"))
         })?,
     };
+    if clip.poses.len() > MAX_SEQUENCE_FRAMES
+        || clip.poses.len().saturating_mul(model.mesh.vertex_count()) > MAX_SEQUENCE_POSITIONS
+    {
+        let message = format!(
+            "clip {:?} bakes to {} frames × {} vertices, more than armo holds (at most {MAX_SEQUENCE_FRAMES} frames)",
+            clip.name,
+            clip.poses.len(),
+            model.mesh.vertex_count()
+        );
+        return Err(no_clip(message));
+    }
     let start = clip.times.first().copied().unwrap_or(0.0);
     let frames = clip.poses.iter().map(|pose| lbs::deform(&model.mesh.positions, &rig.skin, pose)).collect();
     Ok(MeshSequence {

@@ -89,8 +89,7 @@ fn posed(mut gt: Model, id: &str, k: usize, poses: Poses) -> Model {
         return gt;
     }
     // FNV-1a of the id: a seed that does not depend on the order models are listed in.
-    let hash =
-        id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3));
+    let hash = armo_core::fnv1a(id.bytes());
     let mut rng = StdRng::seed_from_u64(hash ^ k as u64);
     (rig.skeleton, gt.mesh.positions) =
         random_pose(rig, &gt.mesh.positions, &mut rng, poses.degrees.to_radians());

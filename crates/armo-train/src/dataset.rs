@@ -1,6 +1,7 @@
 //! Real rigged models for training and evaluation, from a folder with a `manifest.csv` (its
 //! split column, or a 20:1 split per category where it has none) or from Parquet shards written
-//! by `armo synth --format parquet` / armo-dataset (all used for training).
+//! by `armo synth --format parquet` or `armo dataset build` (shards named `test-…` are held
+//! out, every other shard trains).
 
 use std::path::{Path, PathBuf};
 

@@ -126,21 +126,29 @@ fn refine(
                     outside += p;
                 }
             }
-            pairs.push((inside - pivot * share, moved[v as usize] - outside - pivot * share));
+            if share > 1e-6 {
+                pairs.push((inside - pivot * share, moved[v as usize] - outside - pivot * share, share));
+            }
         }
+        // Moving the subtree by `p ↦ R(p − pivot) + pivot + t` moves u to `R·u + s·t` (s: the
+        // subtree's weight share at the vertex). Turning only (t = 0): Kabsch on (u, z). Shifting
+        // too: `Σ s²·|R·(u/s) + t − z/s|²`, a Kabsch weighted by s² with t from the centroids.
         let shifts = motion == JointMotion::Free || skeleton.parents[j].is_none();
-        let (cu, cz) = if shifts {
-            let n = pairs.len() as f32;
-            (pairs.iter().map(|p| p.0).sum::<Vec3>() / n, pairs.iter().map(|p| p.1).sum::<Vec3>() / n)
+        let (h, centre_u, centre_z) = if shifts {
+            let total: f32 = pairs.iter().map(|p| p.2 * p.2).sum();
+            let cu = pairs.iter().map(|&(u, _, s)| u * s).sum::<Vec3>() / total;
+            let cz = pairs.iter().map(|&(_, z, s)| z * s).sum::<Vec3>() / total;
+            let h =
+                pairs.iter().fold(Mat3::ZERO, |h, &(u, z, s)| h + outer((u / s - cu) * (s * s), z / s - cz));
+            (h, cu, cz)
         } else {
-            (Vec3::ZERO, Vec3::ZERO)
+            (pairs.iter().fold(Mat3::ZERO, |h, &(u, z, _)| h + outer(u, z)), Vec3::ZERO, Vec3::ZERO)
         };
-        let h = pairs.iter().fold(Mat3::ZERO, |h, &(u, z)| h + outer(u - cu, z - cz));
         let Some(r) = best_rotation(h) else { continue };
-        // u ↦ R(u − cu) + cz, as a world motion about the pivot.
-        let step = Affine3A::from_translation(pivot + cz)
+        let t = centre_z - r * centre_u;
+        let step = Affine3A::from_translation(pivot + t)
             * Affine3A::from_mat3(r)
-            * Affine3A::from_translation(-pivot - cu);
+            * Affine3A::from_translation(-pivot);
         for (k, m) in world.iter_mut().enumerate() {
             if in_subtree[k] {
                 *m = step * *m;

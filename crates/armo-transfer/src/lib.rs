@@ -37,7 +37,16 @@ pub enum TransferError {
     NotRigged,
     #[error("the source sequence has no triangles to match the target against")]
     NoSourceSurface,
+    #[error("the source sequence is not valid: {0}")]
+    Source(#[from] armo_core::SequenceError),
+    #[error(
+        "{frames} frames × {vertices} target vertices is more than armo follows at once ({limit} positions)"
+    )]
+    TooLarge { frames: usize, vertices: usize, limit: usize },
 }
+
+/// Most target positions (frames × target vertices) one transfer tracks: 1.2 GB.
+pub const MAX_TRACKED_POSITIONS: usize = 100_000_000;
 
 /// A transferred clip and how closely it follows the source.
 #[derive(Clone, Debug)]
@@ -66,6 +75,11 @@ pub fn transfer(
     options: &TransferOptions,
 ) -> Result<Transfer, TransferError> {
     let rig = target.rig.as_ref().ok_or(TransferError::NotRigged)?;
+    source.validate()?;
+    let (frames, vertices) = (source.len(), target.mesh.vertex_count());
+    if frames.saturating_mul(vertices) > MAX_TRACKED_POSITIONS {
+        return Err(TransferError::TooLarge { frames, vertices, limit: MAX_TRACKED_POSITIONS });
+    }
     let correspondence = Correspondence::new(&target.mesh, source).ok_or(TransferError::NoSourceSurface)?;
     // Each frame is fitted from the target's rest pose, which its skin binds, whatever pose
     // the source starts in.

@@ -45,8 +45,12 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let view = View::parse(&args.view)
         .ok_or_else(|| anyhow!("unknown view {:?}; use front, side, top or three-quarter", args.view))?;
-    if !(16..=2048).contains(&args.size) || !(1..=64).contains(&args.frames) {
-        bail!("--size must be 16 to 2048 and --frames 1 to 64");
+    if !(16..=1024).contains(&args.size) || !(1..=32).contains(&args.frames) {
+        bail!("--size must be 16 to 1024 and --frames 1 to 32");
+    }
+    // A PNG name also keeps a slip such as `-o model.glb` from replacing a model.
+    if !args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        bail!("{}: the output must be a .png file", args.output.display());
     }
     let model = armo_io::read_model(&args.input)?;
     let rig = model.rig.as_ref().ok_or_else(|| anyhow!("{}: holds no rig", args.input.display()))?;
@@ -58,6 +62,9 @@ pub fn run(args: Args) -> Result<()> {
         let names: Vec<&str> = rig.animations.iter().map(|a| a.name.as_str()).collect();
         anyhow!("{}: no such animation (it has {names:?})", args.input.display())
     })?;
+    if clip.poses.is_empty() {
+        bail!("{}: animation {:?} has no frames", args.input.display(), clip.name);
+    }
     let picks = evenly_spaced(clip.poses.len(), args.frames);
     let posed: Vec<Model> = picks
         .iter()
@@ -78,7 +85,12 @@ pub fn run(args: Args) -> Result<()> {
             .map(|&f| {
                 // The source frame nearest the clip frame's time.
                 let t = clip.times[f] - start;
-                let s = source.times.partition_point(|&u| u < t).min(source.len() - 1);
+                let after = source.times.partition_point(|&u| u < t).min(source.len() - 1);
+                let s = if after > 0 && t - source.times[after - 1] < source.times[after] - t {
+                    after - 1
+                } else {
+                    after
+                };
                 Model::unrigged(source.frame_mesh(s))
             })
             .collect();

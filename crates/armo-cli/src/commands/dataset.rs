@@ -84,6 +84,9 @@ struct MergeArgs {
     /// Models per Parquet shard.
     #[arg(long, default_value_t = 256)]
     per_shard: usize,
+    /// CSV with a `file` or `id` column: models a person rejected at review, dropped as `reviewed`.
+    #[arg(long)]
+    reject: Option<PathBuf>,
 }
 
 /// Counts of a built data set per category and split, and joint and triangle histograms, as markdown.
@@ -96,7 +99,13 @@ struct StatsArgs {
 pub fn run(args: Args) -> Result<()> {
     match args.command {
         Command::Build(a) => build_set(a),
-        Command::Merge(a) => merge(&a.out, a.per_shard),
+        Command::Merge(a) => {
+            let reviewed = match &a.reject {
+                Some(path) => read_rejects(path)?,
+                None => HashSet::new(),
+            };
+            merge(&a.out, a.per_shard, &reviewed, None)
+        }
         Command::Stats(a) => stats(&a.dir),
     }
 }
@@ -131,24 +140,22 @@ fn build_set(args: BuildArgs) -> Result<()> {
         Some(path) => read_rejects(path)?,
         None => HashSet::new(),
     };
-    let mut files: Vec<(PathBuf, String)> = Vec::new();
+    let mut found: Vec<(PathBuf, PathBuf)> = Vec::new();
     for input in &args.input {
         let root = if input.is_dir() {
             input.clone()
         } else {
             input.parent().map(Path::to_path_buf).unwrap_or_default()
         };
-        for file in build::scan(std::slice::from_ref(input))? {
-            let id = build::id_of(&file, &root);
-            files.push((file, id));
-        }
+        found.extend(build::scan(std::slice::from_ref(input))?.into_iter().map(|f| (f, root.clone())));
     }
+    let mut files = build::unique_ids(found);
     if let Some((i, n)) = shard {
         files = files.into_iter().enumerate().filter(|(k, _)| k % n == i).map(|(_, f)| f).collect();
     }
     let bar = super::progress(files.len(), "reading");
     let started = std::time::Instant::now();
-    let examined = build::examine_all(&files, &args.out, &labels, &reviewed, &filters, &|| bar.inc(1))?;
+    let examined = build::examine_all(&files, &args.out, &labels, &filters, &|| bar.inc(1))?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     eprintln!(
@@ -165,7 +172,8 @@ fn build_set(args: BuildArgs) -> Result<()> {
         );
         return Ok(());
     }
-    merge(&args.out, args.per_shard)
+    let ids: HashSet<String> = files.into_iter().map(|(_, id)| id).collect();
+    merge(&args.out, args.per_shard, &reviewed, Some(&ids))
 }
 
 fn read_rejects(path: &Path) -> Result<HashSet<String>> {
@@ -185,8 +193,13 @@ fn read_rejects(path: &Path) -> Result<HashSet<String>> {
     Ok(out)
 }
 
-fn merge(out: &Path, per_shard: usize) -> Result<()> {
-    let summary = build::assemble(out, per_shard)?;
+fn merge(
+    out: &Path,
+    per_shard: usize,
+    reviewed: &HashSet<String>,
+    only: Option<&HashSet<String>>,
+) -> Result<()> {
+    let summary = build::assemble(out, per_shard, reviewed, only)?;
     let dropped: usize = summary.rejected.iter().map(|r| r.1).sum();
     eprintln!("kept {} models, dropped {dropped}:", summary.kept);
     for (reason, n) in &summary.rejected {
