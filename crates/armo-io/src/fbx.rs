@@ -132,8 +132,11 @@ fn build(scene: &ufbx::Scene, folder: &Path, limits: &Limits) -> Imported {
     let mut looks = Looks::default();
     for node in scene.nodes.iter() {
         let Some(fbx_mesh) = &node.mesh else { continue };
+        // An instance may draw its mesh with materials of its own (ufbx: the node's list, when it
+        // has one, replaces the mesh's).
+        let list = if node.materials.is_empty() { &fbx_mesh.materials } else { &node.materials };
         let materials: Vec<Option<usize>> =
-            fbx_mesh.materials.iter().map(|m| looks.material(m, folder, limits, &mut warnings)).collect();
+            list.iter().map(|m| looks.material(m, folder, limits, &mut warnings)).collect();
         builder.add(node, fbx_mesh, &joint_of_node, &materials);
     }
     let (mut mesh, influences) = builder.finish();
