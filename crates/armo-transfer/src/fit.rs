@@ -4,10 +4,18 @@
 use armo_core::{Skeleton, Skin};
 use glam::{Affine3A, Mat3, Vec3};
 
-/// Which vertices each joint moves, and how much (the skin inverted), and which vertices each
-/// joint's subtree moves at all.
-pub(crate) struct JointPoints {
+/// What every frame's fit of one rig shares: which vertices each joint moves, and how much (the
+/// skin inverted), which vertices each joint's subtree moves at all, and the joints top-down.
+pub(crate) struct Fitter<'a> {
+    skeleton: &'a Skeleton,
+    motion: JointMotion,
+    /// Parents before children.
+    order: Vec<usize>,
     per_joint: Vec<Vec<(u32, f32)>>,
+    /// Per joint: the sum of its weights.
+    weight: Vec<f32>,
+    /// Every vertex at weight 1 (what the root follows when it weights too little).
+    everything: Vec<(u32, f32)>,
     /// Per joint: the vertices with weight on the joint or any joint below it.
     per_subtree: Vec<Vec<u32>>,
     /// Per joint: whether each joint is in its subtree (`in_subtree[j][k]`).
@@ -15,8 +23,8 @@ pub(crate) struct JointPoints {
     influences: Vec<Vec<(u32, f32)>>,
 }
 
-impl JointPoints {
-    pub(crate) fn new(skeleton: &Skeleton, skin: &Skin) -> Self {
+impl<'a> Fitter<'a> {
+    pub(crate) fn new(skeleton: &'a Skeleton, skin: &Skin, motion: JointMotion) -> Self {
         let joints = skeleton.len();
         let mut per_joint = vec![Vec::new(); joints];
         let influences: Vec<Vec<(u32, f32)>> = skin
@@ -39,7 +47,17 @@ impl JointPoints {
                     .collect()
             })
             .collect();
-        Self { per_joint, per_subtree, in_subtree, influences }
+        Self {
+            skeleton,
+            motion,
+            order: skeleton.topological_order(),
+            weight: per_joint.iter().map(|points| points.iter().map(|p| p.1).sum()).collect(),
+            everything: (0..influences.len() as u32).map(|v| (v, 1.0)).collect(),
+            per_joint,
+            per_subtree,
+            in_subtree,
+            influences,
+        }
     }
 }
 
@@ -70,132 +88,111 @@ pub enum JointMotion {
     Free,
 }
 
-/// Sweeps of [`refine`] after the per-joint fit.
+/// Sweeps of [`Fitter::refine`] after the per-joint fit.
 const REFINE_SWEEPS: usize = 6;
 
-/// One frame's world transforms (bind → pose) of every joint such that the skinned `rest`
-/// points land near `moved`: each joint fitted to the points it weights, then [`refine`]d on
-/// the skinned error itself.
-pub(crate) fn fit_frame(
-    skeleton: &Skeleton,
-    order: &[usize],
-    joint_points: &JointPoints,
-    rest: &[Vec3],
-    moved: &[Vec3],
-    motion: JointMotion,
-) -> Vec<Affine3A> {
-    let mut world = per_joint_fit(skeleton, order, joint_points, rest, moved, motion);
-    for _ in 0..REFINE_SWEEPS {
-        refine(skeleton, order, joint_points, rest, moved, motion, &mut world);
+impl Fitter<'_> {
+    /// One frame's world transforms (bind → pose) of every joint such that the skinned `rest`
+    /// points land near `moved`: each joint fitted to the points it weights, then
+    /// [`Fitter::refine`]d on the skinned error itself.
+    pub(crate) fn fit_frame(&self, rest: &[Vec3], moved: &[Vec3]) -> Vec<Affine3A> {
+        let mut world = self.per_joint_fit(rest, moved);
+        for _ in 0..REFINE_SWEEPS {
+            self.refine(rest, moved, &mut world);
+        }
+        world
     }
-    world
-}
 
-/// One sweep of block coordinate descent on the skinned error `Σ_v |Σ_j w_vj M_j x_v − y_v|²`:
-/// for each joint, top-down, the rigid motion of its whole subtree (a turn about the joint;
-/// [`JointMotion::Free`] joints and the root may also shift) that lowers the error most with
-/// every other joint held, solved exactly by Kabsch on the vertices the subtree moves.
-fn refine(
-    skeleton: &Skeleton,
-    order: &[usize],
-    joint_points: &JointPoints,
-    rest: &[Vec3],
-    moved: &[Vec3],
-    motion: JointMotion,
-    world: &mut [Affine3A],
-) {
-    for &j in order {
-        let vertices = &joint_points.per_subtree[j];
-        if vertices.len() < 3 {
-            continue;
-        }
-        let in_subtree = &joint_points.in_subtree[j];
-        let pivot = world[j].transform_point3(skeleton.positions[j]);
-        // Per vertex: u = the subtree's part of the skinned position, relative to the pivot
-        // (scaled by the subtree's weight), and z = where that part should go.
-        let mut pairs = Vec::with_capacity(vertices.len());
-        for &v in vertices {
-            let x = rest[v as usize];
-            let (mut inside, mut outside, mut share) = (Vec3::ZERO, Vec3::ZERO, 0.0);
-            for &(k, w) in &joint_points.influences[v as usize] {
-                let p = world[k as usize].transform_point3(x) * w;
-                if in_subtree[k as usize] {
-                    inside += p;
-                    share += w;
-                } else {
-                    outside += p;
-                }
-            }
-            if share > 1e-6 {
-                pairs.push((inside - pivot * share, moved[v as usize] - outside - pivot * share, share));
-            }
-        }
-        // Moving the subtree by `p ↦ R(p − pivot) + pivot + t` moves u to `R·u + s·t` (s: the
-        // subtree's weight share at the vertex). Turning only (t = 0): Kabsch on (u, z). Shifting
-        // too: `Σ s²·|R·(u/s) + t − z/s|²`, a Kabsch weighted by s² with t from the centroids.
-        let shifts = motion == JointMotion::Free || skeleton.parents[j].is_none();
-        let (h, centre_u, centre_z) = if shifts {
-            let total: f32 = pairs.iter().map(|p| p.2 * p.2).sum();
-            let cu = pairs.iter().map(|&(u, _, s)| u * s).sum::<Vec3>() / total;
-            let cz = pairs.iter().map(|&(_, z, s)| z * s).sum::<Vec3>() / total;
-            let h =
-                pairs.iter().fold(Mat3::ZERO, |h, &(u, z, s)| h + outer((u / s - cu) * (s * s), z / s - cz));
-            (h, cu, cz)
-        } else {
-            (pairs.iter().fold(Mat3::ZERO, |h, &(u, z, _)| h + outer(u, z)), Vec3::ZERO, Vec3::ZERO)
-        };
-        let Some(r) = best_rotation(h) else { continue };
-        let t = centre_z - r * centre_u;
-        let step = Affine3A::from_translation(pivot + t)
-            * Affine3A::from_mat3(r)
-            * Affine3A::from_translation(-pivot);
-        for (k, m) in world.iter_mut().enumerate() {
-            if in_subtree[k] {
-                *m = step * *m;
-            }
-        }
-    }
-}
-
-/// Each joint fitted alone to the points it weights. A joint without weight follows its parent
-/// (the root: all points).
-fn per_joint_fit(
-    skeleton: &Skeleton,
-    order: &[usize],
-    joint_points: &JointPoints,
-    rest: &[Vec3],
-    moved: &[Vec3],
-    motion: JointMotion,
-) -> Vec<Affine3A> {
-    let mut world = vec![Affine3A::IDENTITY; skeleton.len()];
-    let everything: Vec<(u32, f32)> = (0..rest.len() as u32).map(|v| (v, 1.0)).collect();
-    for &j in order {
-        let parent = skeleton.parents[j].map(|p| world[p]);
-        let points = &joint_points.per_joint[j];
-        let weight: f32 = points.iter().map(|p| p.1).sum();
-        // Fewer than about three vertices' worth of weight cannot fix a rotation.
-        let points = match (weight >= 3.0, parent) {
-            (true, _) => points.as_slice(),
-            (false, Some(parent)) => {
-                world[j] = parent;
+    /// One sweep of block coordinate descent on the skinned error `Σ_v |Σ_j w_vj M_j x_v − y_v|²`:
+    /// for each joint, top-down, the rigid motion of its whole subtree (a turn about the joint;
+    /// [`JointMotion::Free`] joints and the root may also shift) that lowers the error most with
+    /// every other joint held, solved exactly by Kabsch on the vertices the subtree moves.
+    fn refine(&self, rest: &[Vec3], moved: &[Vec3], world: &mut [Affine3A]) {
+        for &j in &self.order {
+            let vertices = &self.per_subtree[j];
+            if vertices.len() < 3 {
                 continue;
             }
-            (false, None) => everything.as_slice(),
-        };
-        let prior = parent.map_or(Mat3::IDENTITY, |p| Mat3::from(p.matrix3));
-        world[j] = match (motion, parent) {
-            (JointMotion::Attached, Some(parent)) => {
-                let pivot = skeleton.positions[j];
-                let moved_pivot = parent.transform_point3(pivot);
-                rotation_about(points, rest, moved, pivot, moved_pivot, prior)
+            let in_subtree = &self.in_subtree[j];
+            let pivot = world[j].transform_point3(self.skeleton.positions[j]);
+            // Per vertex: u = the subtree's part of the skinned position, relative to the pivot
+            // (scaled by the subtree's weight), and z = where that part should go.
+            let mut pairs = Vec::with_capacity(vertices.len());
+            for &v in vertices {
+                let x = rest[v as usize];
+                let (mut inside, mut outside, mut share) = (Vec3::ZERO, Vec3::ZERO, 0.0);
+                for &(k, w) in &self.influences[v as usize] {
+                    let p = world[k as usize].transform_point3(x) * w;
+                    if in_subtree[k as usize] {
+                        inside += p;
+                        share += w;
+                    } else {
+                        outside += p;
+                    }
+                }
+                if share > 1e-6 {
+                    pairs.push((inside - pivot * share, moved[v as usize] - outside - pivot * share, share));
+                }
             }
-            _ => {
-                let (a, b) = centroids(points, rest, moved);
-                rotation_about(points, rest, moved, a, b, prior)
+            // Moving the subtree by `p ↦ R(p − pivot) + pivot + t` moves u to `R·u + s·t` (s: the
+            // subtree's weight share at the vertex). Turning only (t = 0): Kabsch on (u, z). Shifting
+            // too: `Σ s²·|R·(u/s) + t − z/s|²`, a Kabsch weighted by s² with t from the centroids.
+            let shifts = self.motion == JointMotion::Free || self.skeleton.parents[j].is_none();
+            let (h, centre_u, centre_z) = if shifts {
+                let total: f32 = pairs.iter().map(|p| p.2 * p.2).sum();
+                let cu = pairs.iter().map(|&(u, _, s)| u * s).sum::<Vec3>() / total;
+                let cz = pairs.iter().map(|&(_, z, s)| z * s).sum::<Vec3>() / total;
+                let h = pairs
+                    .iter()
+                    .fold(Mat3::ZERO, |h, &(u, z, s)| h + outer((u / s - cu) * (s * s), z / s - cz));
+                (h, cu, cz)
+            } else {
+                (pairs.iter().fold(Mat3::ZERO, |h, &(u, z, _)| h + outer(u, z)), Vec3::ZERO, Vec3::ZERO)
+            };
+            let Some(r) = best_rotation(h) else { continue };
+            let t = centre_z - r * centre_u;
+            let step = Affine3A::from_translation(pivot + t)
+                * Affine3A::from_mat3(r)
+                * Affine3A::from_translation(-pivot);
+            for (k, m) in world.iter_mut().enumerate() {
+                if in_subtree[k] {
+                    *m = step * *m;
+                }
             }
-        };
+        }
     }
-    world
+
+    /// Each joint fitted alone to the points it weights. A joint without weight follows its parent
+    /// (the root: all points).
+    fn per_joint_fit(&self, rest: &[Vec3], moved: &[Vec3]) -> Vec<Affine3A> {
+        let mut world = vec![Affine3A::IDENTITY; self.skeleton.len()];
+        for &j in &self.order {
+            let parent = self.skeleton.parents[j].map(|p| world[p]);
+            let points = &self.per_joint[j];
+            // Fewer than about three vertices' worth of weight cannot fix a rotation.
+            let points = match (self.weight[j] >= 3.0, parent) {
+                (true, _) => points.as_slice(),
+                (false, Some(parent)) => {
+                    world[j] = parent;
+                    continue;
+                }
+                (false, None) => self.everything.as_slice(),
+            };
+            let prior = parent.map_or(Mat3::IDENTITY, |p| Mat3::from(p.matrix3));
+            world[j] = match (self.motion, parent) {
+                (JointMotion::Attached, Some(parent)) => {
+                    let pivot = self.skeleton.positions[j];
+                    let moved_pivot = parent.transform_point3(pivot);
+                    rotation_about(points, rest, moved, pivot, moved_pivot, prior)
+                }
+                _ => {
+                    let (a, b) = centroids(points, rest, moved);
+                    rotation_about(points, rest, moved, a, b, prior)
+                }
+            };
+        }
+        world
+    }
 }
 
 fn centroids(points: &[(u32, f32)], rest: &[Vec3], moved: &[Vec3]) -> (Vec3, Vec3) {

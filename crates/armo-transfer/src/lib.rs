@@ -85,12 +85,8 @@ pub fn transfer(
     // the source starts in.
     let rest = &target.mesh.positions;
     let tracks: Vec<Vec<Vec3>> = source.frames.par_iter().map(|frame| correspondence.points(frame)).collect();
-    let order = rig.skeleton.topological_order();
-    let joint_points = fit::JointPoints::new(&rig.skeleton, &rig.skin);
-    let poses: Vec<_> = tracks
-        .par_iter()
-        .map(|moved| fit::fit_frame(&rig.skeleton, &order, &joint_points, rest, moved, options.motion))
-        .collect();
+    let fitter = fit::Fitter::new(&rig.skeleton, &rig.skin, options.motion);
+    let poses: Vec<_> = tracks.par_iter().map(|moved| fitter.fit_frame(rest, moved)).collect();
     let animation = Animation { name: options.clip_name.clone(), times: source.times.clone(), poses };
     let error = motion_error(target, rig, &tracks, &animation);
     Ok(Transfer { animation, correspondence: correspondence.kind, error })
