@@ -16,6 +16,14 @@ impl Rig {
     pub fn new(skeleton: Skeleton, skin: Skin) -> Self {
         Self { skeleton, skin, animations: Vec::new() }
     }
+
+    /// The clip named `name`, or a message that lists the clips the rig has.
+    pub fn animation(&self, name: &str) -> Result<&crate::Animation, String> {
+        self.animations.iter().find(|a| a.name == name).ok_or_else(|| {
+            let names: Vec<&str> = self.animations.iter().map(|a| a.name.as_str()).collect();
+            format!("no animation named {name:?} (it has {names:?})")
+        })
+    }
 }
 
 /// What armo reads and writes: a mesh, rigged or not.

@@ -212,10 +212,7 @@ fn bake_clip(path: &Path, name: Option<&str>) -> Result<MeshSequence, IoError> {
         model.rig.as_ref().ok_or_else(|| no_clip("the file has no rig, so no animation to bake".into()))?;
     let clip = match name {
         None => rig.animations.first().ok_or_else(|| no_clip("the file has no animation".into()))?,
-        Some(name) => rig.animations.iter().find(|a| a.name == name).ok_or_else(|| {
-            let names: Vec<&str> = rig.animations.iter().map(|a| a.name.as_str()).collect();
-            no_clip(format!("no animation named {name:?} (it has {names:?})"))
-        })?,
+        Some(name) => rig.animation(name).map_err(no_clip)?,
     };
     if clip.poses.len() > MAX_SEQUENCE_FRAMES
         || clip.poses.len().saturating_mul(model.mesh.vertex_count()) > MAX_SEQUENCE_POSITIONS

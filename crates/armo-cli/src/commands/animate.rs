@@ -55,13 +55,9 @@ pub fn run(args: Args) -> Result<()> {
     let model = armo_io::read_model(&args.input)?;
     let rig = model.rig.as_ref().ok_or_else(|| anyhow!("{}: holds no rig", args.input.display()))?;
     let clip = match &args.clip {
-        None => rig.animations.last(),
-        Some(name) => rig.animations.iter().find(|a| &a.name == name),
-    }
-    .ok_or_else(|| {
-        let names: Vec<&str> = rig.animations.iter().map(|a| a.name.as_str()).collect();
-        anyhow!("{}: no such animation (it has {names:?})", args.input.display())
-    })?;
+        None => rig.animations.last().ok_or_else(|| anyhow!("{}: has no animation", args.input.display()))?,
+        Some(name) => rig.animation(name).map_err(|e| anyhow!("{}: {e}", args.input.display()))?,
+    };
     if clip.poses.is_empty() {
         bail!("{}: animation {:?} has no frames", args.input.display(), clip.name);
     }
