@@ -74,6 +74,28 @@ pub struct Outcome {
     pub flags: Vec<String>,
 }
 
+impl Outcome {
+    /// A kept outcome with no facts yet.
+    pub fn new(file: &str, id: &str) -> Self {
+        Self {
+            file: file.to_string(),
+            id: id.to_string(),
+            rejected: None,
+            detail: String::new(),
+            category: String::new(),
+            category_source: String::new(),
+            vertices: 0,
+            triangles: 0,
+            joints: 0,
+            deforming_joints: 0,
+            center: [0.0; 3],
+            scale: 1.0,
+            geometry_hash: 0,
+            flags: Vec::new(),
+        }
+    }
+}
+
 /// The files under `inputs` that carry a rig (glTF, GLB, FBX, RigNet `.txt`), sorted.
 pub fn scan(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, DataError> {
     let mut files = Vec::new();
@@ -181,22 +203,7 @@ pub fn examine(
     labels: &HashMap<String, String>,
     filters: &Filters,
 ) -> (Outcome, Option<LabelledModel>) {
-    let mut outcome = Outcome {
-        file: file.display().to_string(),
-        id: id.to_string(),
-        rejected: None,
-        detail: String::new(),
-        category: String::new(),
-        category_source: String::new(),
-        vertices: 0,
-        triangles: 0,
-        joints: 0,
-        deforming_joints: 0,
-        center: [0.0; 3],
-        scale: 1.0,
-        geometry_hash: 0,
-        flags: Vec::new(),
-    };
+    let mut outcome = Outcome::new(&file.display().to_string(), id);
     let reject = |mut o: Outcome, code: &str, detail: String| {
         o.rejected = Some(code.to_string());
         o.detail = detail;
@@ -206,79 +213,10 @@ pub fn examine(
         Ok(m) => m,
         Err(e) => return reject(outcome, "unreadable", e.to_string()),
     };
-    let mesh = &model.mesh;
-    (outcome.vertices, outcome.triangles) = (mesh.vertex_count(), mesh.triangles.len());
-    let Some(rig) = &model.rig else {
-        return reject(outcome, "no_skeleton", "the file has no skeleton".into());
-    };
-    outcome.joints = rig.skeleton.len();
-    let used = rig.skin.joints_used(rig.skeleton.len());
-    outcome.deforming_joints = used.iter().filter(|&&u| u).count();
-    if outcome.deforming_joints == 0 {
-        return reject(outcome, "no_skin", "no vertex has a skin weight".into());
+    if let Err((code, detail)) = check(&model, filters, &mut outcome) {
+        return reject(outcome, code, detail);
     }
-    let degenerate = mesh.triangles.iter().filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]).count();
-    if outcome.triangles < filters.min_triangles || outcome.triangles > filters.max_triangles {
-        let detail = format!(
-            "{} triangles, outside {}..={}",
-            outcome.triangles, filters.min_triangles, filters.max_triangles
-        );
-        return reject(outcome, "poor_mesh", detail);
-    }
-    if degenerate * 2 > outcome.triangles {
-        let detail = format!("{degenerate} of {} triangles are degenerate", outcome.triangles);
-        return reject(outcome, "poor_mesh", detail);
-    }
-    let unweighted = rig.skin.unweighted_count() as f32 / outcome.vertices.max(1) as f32;
-    if unweighted > filters.max_unweighted {
-        return reject(
-            outcome,
-            "skin_mismatch",
-            format!("{:.0}% of vertices have no weight", 100.0 * unweighted),
-        );
-    }
-    let space = Normalization::model_space(mesh);
-    let size = 2.0 / space.scale;
-    let (lo, hi) = mesh.bounds().expect("a valid mesh has vertices");
-    let outside = rig
-        .skeleton
-        .positions
-        .iter()
-        .zip(&used)
-        .filter(|(_, u)| **u)
-        .map(|(p, _)| (lo - *p).max(*p - hi).max(Vec3::ZERO).length())
-        .fold(0.0f32, f32::max);
-    if outside > filters.max_joint_outside * size {
-        return reject(
-            outcome,
-            "misaligned",
-            format!("a joint lies {:.0}% of the model's size outside its box", 100.0 * outside / size),
-        );
-    }
-    if outcome.deforming_joints < filters.min_joints || outcome.deforming_joints > filters.max_joints {
-        let detail = format!(
-            "{} joints move vertices, outside {}..={}",
-            outcome.deforming_joints, filters.min_joints, filters.max_joints
-        );
-        return reject(outcome, "unreasonable_skeleton", detail);
-    }
-    // Bones to joints that move vertices: a helper on its parent (an IK target, a control root)
-    // is common and harmless, as in the joint count.
-    let bones: Vec<f32> = rig
-        .skeleton
-        .bones()
-        .filter(|&(_, c)| used[c])
-        .map(|(p, c)| rig.skeleton.positions[p].distance(rig.skeleton.positions[c]))
-        .collect();
-    let zero = bones.iter().filter(|&&l| l < 1e-3 * size).count();
-    // One coincident helper is common in small rigs; more than that and a share are not.
-    if zero >= 2 && zero as f32 > filters.max_zero_bones * bones.len() as f32 {
-        return reject(
-            outcome,
-            "unreasonable_skeleton",
-            format!("{zero} of {} bones have no length", bones.len()),
-        );
-    }
+    let space = Normalization::model_space(&model.mesh);
     let normalized = normalize(&model, &space);
     outcome.center = space.center.to_array();
     outcome.scale = space.scale;
@@ -296,6 +234,77 @@ pub fn examine(
         model: normalized,
     };
     (outcome, Some(record))
+}
+
+/// The first filter `model` fails, as its reason code and a detail, filling in the facts the
+/// filters look at (sizes and joint counts) as it goes. The generator's tests hold its models
+/// to these filters too.
+pub fn check(model: &Model, filters: &Filters, outcome: &mut Outcome) -> Result<(), (&'static str, String)> {
+    let mesh = &model.mesh;
+    (outcome.vertices, outcome.triangles) = (mesh.vertex_count(), mesh.triangles.len());
+    let Some(rig) = &model.rig else {
+        return Err(("no_skeleton", "the file has no skeleton".into()));
+    };
+    outcome.joints = rig.skeleton.len();
+    let used = rig.skin.joints_used(rig.skeleton.len());
+    outcome.deforming_joints = used.iter().filter(|&&u| u).count();
+    if outcome.deforming_joints == 0 {
+        return Err(("no_skin", "no vertex has a skin weight".into()));
+    }
+    let degenerate = mesh.triangles.iter().filter(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]).count();
+    if outcome.triangles < filters.min_triangles || outcome.triangles > filters.max_triangles {
+        let detail = format!(
+            "{} triangles, outside {}..={}",
+            outcome.triangles, filters.min_triangles, filters.max_triangles
+        );
+        return Err(("poor_mesh", detail));
+    }
+    if degenerate * 2 > outcome.triangles {
+        let detail = format!("{degenerate} of {} triangles are degenerate", outcome.triangles);
+        return Err(("poor_mesh", detail));
+    }
+    let unweighted = rig.skin.unweighted_count() as f32 / outcome.vertices.max(1) as f32;
+    if unweighted > filters.max_unweighted {
+        return Err(("skin_mismatch", format!("{:.0}% of vertices have no weight", 100.0 * unweighted)));
+    }
+    let space = Normalization::model_space(mesh);
+    let size = 2.0 / space.scale;
+    let (lo, hi) = mesh.bounds().expect("a valid mesh has vertices");
+    let outside = rig
+        .skeleton
+        .positions
+        .iter()
+        .zip(&used)
+        .filter(|(_, u)| **u)
+        .map(|(p, _)| (lo - *p).max(*p - hi).max(Vec3::ZERO).length())
+        .fold(0.0f32, f32::max);
+    if outside > filters.max_joint_outside * size {
+        return Err((
+            "misaligned",
+            format!("a joint lies {:.0}% of the model's size outside its box", 100.0 * outside / size),
+        ));
+    }
+    if outcome.deforming_joints < filters.min_joints || outcome.deforming_joints > filters.max_joints {
+        let detail = format!(
+            "{} joints move vertices, outside {}..={}",
+            outcome.deforming_joints, filters.min_joints, filters.max_joints
+        );
+        return Err(("unreasonable_skeleton", detail));
+    }
+    // Bones to joints that move vertices: a helper on its parent (an IK target, a control root)
+    // is common and harmless, as in the joint count.
+    let bones: Vec<f32> = rig
+        .skeleton
+        .bones()
+        .filter(|&(_, c)| used[c])
+        .map(|(p, c)| rig.skeleton.positions[p].distance(rig.skeleton.positions[c]))
+        .collect();
+    let zero = bones.iter().filter(|&&l| l < 1e-3 * size).count();
+    // One coincident helper is common in small rigs; more than that and a share are not.
+    if zero >= 2 && zero as f32 > filters.max_zero_bones * bones.len() as f32 {
+        return Err(("unreasonable_skeleton", format!("{zero} of {} bones have no length", bones.len())));
+    }
+    Ok(())
 }
 
 /// `model` in model space by `space` (mesh, joints; the skin and clips' frames unchanged but the

@@ -37,7 +37,7 @@ const TARGET_SIGMA: f32 = 0.6;
 /// How much more a chain's first joint weighs than the joints after it.
 const CHAIN_START_WEIGHT: f32 = 20.0;
 
-/// Fewest joints a sparse rig keeps: one bone.
+/// Fewest joints a sparse rig keeps, and fewest that move vertices: one bone.
 const MIN_JOINTS: usize = 2;
 
 /// Share of sparse rigs that keep their end joints (leaves that own no part).
@@ -78,18 +78,32 @@ pub(crate) fn thin_like_real(b: &mut Blueprint, category: Category, rng: &mut St
         let Some(drop) = cheapest(b, &keep, &taste) else { break };
         let partner = mirror[drop].filter(|&p| keep[p]);
         let left = keep.iter().filter(|k| **k).count() - 1 - usize::from(partner.is_some());
-        if left < MIN_JOINTS {
+        let mut after = keep.clone();
+        after[drop] = false;
+        if let Some(p) = partner {
+            after[p] = false;
+        }
+        // A joint that owns no part (a snake's root) moves nothing, so the count that must stay
+        // is of joints that move vertices.
+        if left < MIN_JOINTS || moving_joints(b, &after) < MIN_JOINTS {
             break;
         }
-        keep[drop] = false;
-        if let Some(p) = partner {
-            keep[p] = false;
-        }
+        keep = after;
     }
     drop_joints(b, &keep);
     if rng.random_bool(HELPER_PROBABILITY) {
         add_helper(b, rng);
     }
+}
+
+/// How many kept joints would move vertices: those that own a part or inherit one from a
+/// dropped joint below them.
+fn moving_joints(b: &Blueprint, keep: &[bool]) -> usize {
+    let mut moves = vec![false; b.len()];
+    for part in &b.parts {
+        moves[kept_ancestor(&b.parents, keep, part.owner)] = true;
+    }
+    moves.iter().filter(|m| **m).count()
 }
 
 /// The kept, non-root joint with at most one kept child that moves the least volume (its own

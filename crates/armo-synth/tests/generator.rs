@@ -227,3 +227,21 @@ fn sparse_rigs_are_thinner_than_dense_and_symmetric_creatures_stay_symmetric() {
     }
     assert!((1..=20).contains(&helpers), "{helpers} helper joints in 64 rigs");
 }
+
+#[test]
+fn the_default_data_passes_the_dataset_builders_filters() {
+    // The builder drops rigs with zero-length bones or a single joint that moves vertices
+    // (`armo dataset build`); the data armo trains on must not need that. 64 samples per
+    // category over every style.
+    let config = SynthConfig::default();
+    let filters = armo_dataset::build::Filters::default();
+    for category in Category::ALL {
+        for seed in 0..64 {
+            let sample = generate(category, seed, &config);
+            let mut outcome = armo_dataset::build::Outcome::new("", &sample.id);
+            if let Err((code, detail)) = armo_dataset::build::check(&sample.model, &filters, &mut outcome) {
+                panic!("{} ({}): {code}: {detail}", sample.id, sample.kind);
+            }
+        }
+    }
+}

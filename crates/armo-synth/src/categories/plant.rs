@@ -92,9 +92,11 @@ pub(super) fn flower(b: &mut Blueprint, rng: &mut StdRng) -> &'static str {
     }
     for (i, &s) in stem.iter().enumerate().skip(1).step_by(2) {
         let side = if i % 4 == 1 { 1.0 } else { -1.0 };
-        let leaf = b.joint(format!("leaf{i}"), b.positions[s], Some(s));
-        let tip =
-            b.joint(format!("leaf_end{i}"), b.positions[s] + Vec3::new(side * 0.3, 0.1, 0.0), Some(leaf));
+        // The leaf's joint sits a little out from the stem: on the stem's joint it would be a
+        // bone of no length.
+        let out = Vec3::new(side * 0.3, 0.1, 0.0);
+        let leaf = b.joint(format!("leaf{i}"), b.positions[s] + out * 0.1, Some(s));
+        let tip = b.joint(format!("leaf_end{i}"), b.positions[s] + out, Some(leaf));
         let mid = (b.positions[leaf] + b.positions[tip]) * 0.5;
         ellipsoid(b, leaf, mid, Vec3::new(0.17, 0.03, 0.06), Quat::from_rotation_z(side * 0.3));
     }
