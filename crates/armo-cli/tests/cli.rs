@@ -531,3 +531,63 @@ fn convert_an_fbx_keeps_its_texture_materials_and_clip() {
     assert_eq!(report["uvPrimitives"], 2, "{report}");
     assert_eq!(report["clips"].as_array().unwrap().len(), 1, "{report}");
 }
+
+#[test]
+fn dataset_review_draws_every_model_with_its_id_and_stats_draws_charts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (generated, data) = (dir.path().join("gen"), dir.path().join("data"));
+    let p = |path: &Path| path.to_str().unwrap().to_string();
+    let out = armo(&["synth", "--count", "8", "--seed", "3", "--out", &p(&generated)]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let labels = p(&generated.join("manifest.csv"));
+    let out = armo(&["dataset", "build", "--input", &p(&generated), "--labels", &labels, "--out", &p(&data)]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let index = std::fs::read_to_string(data.join("index.csv")).unwrap();
+    let ids: Vec<&str> = index.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(ids.len(), 8, "{index}");
+
+    let sheets = dir.path().join("sheets");
+    let args = ["--out", &p(&sheets), "--per-sheet", "5", "--columns", "3", "--size", "64"];
+    let out = armo(&[&["dataset", "review", &p(&data)][..], &args].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // 8 models, 5 a sheet: two sheets, each 3 panels wide (two 64-pixel views each), in rows of
+    // 64 pixels plus a caption strip.
+    let listing = std::fs::read_to_string(sheets.join("sheets.csv")).unwrap();
+    let listed: Vec<&str> = listing.lines().skip(1).map(|l| l.split(',').nth(2).unwrap()).collect();
+    assert_eq!(listed.len(), 8);
+    assert!(ids.iter().all(|id| listed.contains(id)), "{listing}");
+    for (name, panels) in [("sheet-0001.png", 5), ("sheet-0002.png", 3)] {
+        assert_eq!(listing.lines().filter(|l| l.starts_with(name)).count(), panels);
+        let sheet = image_size(&sheets.join(name));
+        assert_eq!(sheet.0, 3 * 2 * 64, "{name}");
+        let rows = (panels as u32).div_ceil(3);
+        assert_eq!(sheet.1 % rows, 0, "{name}: {sheet:?}");
+        assert!((64 + 8..=64 + 24).contains(&(sheet.1 / rows)), "{name}: {sheet:?}");
+    }
+    // A filter that matches nothing is an error, not an empty folder.
+    let none = armo(&["dataset", "review", &p(&data), "--category", "no_such_thing", "--out", &p(&sheets)]);
+    assert!(!none.status.success());
+    assert!(text(&none.stderr).contains("no model matches"), "{}", text(&none.stderr));
+
+    let out = armo(&["dataset", "stats", &p(&data)]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let md = std::fs::read_to_string(data.join("stats.md")).unwrap();
+    assert_eq!(md, text(&out.stdout));
+    let all: usize = md
+        .lines()
+        .find(|l| l.starts_with("| all |"))
+        .map(|l| l.split('|').filter_map(|c| c.trim().parse::<usize>().ok()).sum())
+        .unwrap();
+    assert_eq!(all, 8, "{md}");
+    for chart in ["stats-categories.png", "stats-joints.png", "stats-triangles.png"] {
+        assert_eq!(image_size(&data.join(chart)), (640, 280), "{chart}");
+    }
+}
+
+/// Width and height of a PNG, from its header.
+fn image_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG", "{}", path.display());
+    let be = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (be(16), be(20))
+}

@@ -1,10 +1,11 @@
 //! armo-render owns armo's pictures: a headless, pure-Rust (tiny-skia) orthographic renderer of
 //! a model — the mesh shaded and semi-transparent, bones and joints on top (root marked in red),
 //! optionally one joint's weights as a heat map — in one or more views side by side, contact
-//! sheets of many models, and film strips of a clip's frames. Used by `armo render`, `armo
+//! sheets of many models (with ids under them), and film strips of a clip's frames. Used by `armo render`, `armo
 //! animate`, dataset review sheets and the docs figures. [`plot`] draws training curves.
 
 pub mod plot;
+pub mod text;
 
 use armo_core::{Mesh, Model, Skeleton, Vec3};
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
@@ -81,20 +82,46 @@ pub fn render(model: &Model, options: &RenderOptions) -> Pixmap {
     pixmap
 }
 
-/// A grid of `columns` panels, each `model` rendered in `view` at `size` pixels.
-pub fn contact_sheet(models: &[Model], columns: usize, view: View, size: u32) -> Pixmap {
+/// Height of a contact-sheet panel's caption strip, pixels.
+const CAPTION: u32 = 14;
+
+/// A grid of `columns` panels, one per model, each showing `views` side by side at `size` pixels
+/// and, when `captions` has one for it, a caption below (cut at the start to fit: see
+/// [`text::fit`]).
+pub fn contact_sheet(
+    models: &[Model],
+    captions: &[String],
+    columns: usize,
+    views: &[View],
+    size: u32,
+) -> Pixmap {
     let columns = columns.max(1);
     let rows = models.len().div_ceil(columns).max(1);
-    let mut pixmap = Pixmap::new(size * columns as u32, size * rows as u32).expect("non-zero size");
+    let views = if views.is_empty() { &[View::Front][..] } else { views };
+    let caption = if captions.is_empty() { 0 } else { CAPTION };
+    let (panel_w, panel_h) = (size * views.len() as u32, size + caption);
+    let mut pixmap = Pixmap::new(panel_w * columns as u32, panel_h * rows as u32).expect("non-zero size");
     pixmap.fill(Color::from_rgba8(250, 250, 250, 255));
-    let options = RenderOptions { views: vec![view], size, ..Default::default() };
+    let options = RenderOptions { views: views.to_vec(), size, ..Default::default() };
     for (i, model) in models.iter().enumerate() {
-        let origin = ((i % columns) as f32 * size as f32, (i / columns) as f32 * size as f32);
-        draw_view(&mut pixmap, model, view, origin, &options);
+        let origin = ((i % columns) as f32 * panel_w as f32, (i / columns) as f32 * panel_h as f32);
+        for (v, &view) in views.iter().enumerate() {
+            draw_view(&mut pixmap, model, view, (origin.0 + (v as u32 * size) as f32, origin.1), &options);
+        }
+        if let Some(label) = captions.get(i) {
+            let label = text::fit(label, panel_w - 4, 1);
+            let x = origin.0 + (panel_w - text::width(&label, 1)) as f32 * 0.5;
+            text::draw(&mut pixmap, x, origin.1 + size as f32 + 3.0, &label, 1, [30, 30, 30]);
+        }
         // Thin frame between panels.
         let frame = PathBuilder::from_rect(
-            tiny_skia::Rect::from_xywh(origin.0 + 0.5, origin.1 + 0.5, size as f32 - 1.0, size as f32 - 1.0)
-                .expect("positive"),
+            tiny_skia::Rect::from_xywh(
+                origin.0 + 0.5,
+                origin.1 + 0.5,
+                panel_w as f32 - 1.0,
+                panel_h as f32 - 1.0,
+            )
+            .expect("positive"),
         );
         pixmap.stroke_path(
             &frame,
@@ -297,6 +324,27 @@ mod tests {
         let rows = (0..128).filter(|&y| (0..128).any(|x| drawn(x, y))).count();
         let cols = (0..128).filter(|&x| (0..128).any(|y| drawn(x, y))).count();
         assert!(rows > 2 * cols, "rows {rows} cols {cols}");
+    }
+
+    #[test]
+    fn contact_sheet_panels_have_every_view_and_a_caption_below() {
+        let models = vec![armo_testkit::rigged_tube(1.0, 6, 3); 3];
+        let captions: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let sheet = contact_sheet(&models, &captions, 2, &[View::Front, View::Side], 64);
+        assert_eq!((sheet.width(), sheet.height()), (2 * 2 * 64, 2 * (64 + CAPTION)));
+        // Text is dark grey; the mesh is drawn in lighter, bluish shades.
+        let dark = |y0: u32, y1: u32| {
+            (y0..y1).any(|y| {
+                (0..sheet.width()).any(|x| {
+                    let p = sheet.pixels()[(y * sheet.width() + x) as usize];
+                    (p.red(), p.green(), p.blue()) == (30, 30, 30)
+                })
+            })
+        };
+        assert!(dark(64, 64 + CAPTION), "first row's captions");
+        assert!(!dark(0, 64), "no caption colour over the models");
+        let plain = contact_sheet(&models, &[], 3, &[View::Front], 64);
+        assert_eq!((plain.width(), plain.height()), (3 * 64, 64));
     }
 
     #[test]

@@ -15,6 +15,7 @@ pub struct Args {
 enum Command {
     Build(BuildArgs),
     Merge(MergeArgs),
+    Review(ReviewArgs),
     Stats(StatsArgs),
 }
 
@@ -89,7 +90,51 @@ struct MergeArgs {
     reject: Option<PathBuf>,
 }
 
-/// Counts of a built data set per category and split, and joint and triangle histograms, as markdown.
+/// Contact sheets of a built data set, for a person to look through quickly as the paper's
+/// authors did: each model's mesh and skeleton (root red) in two views with its id under it.
+///
+/// OUT gets sheet-NNNN.png and sheets.csv (sheet, panel, id, category, split, flags, file),
+/// panels numbered row by row from 0. Ids with an orientation flag are captioned with a leading
+/// `!`. Put the ids to drop in a CSV with an `id` column and rebuild with --reject (or run
+/// `armo dataset merge DIR --reject FILE`): they are dropped as `reviewed`.
+///
+/// Examples:
+///   armo dataset review data/                          # every model, 48 a sheet
+///   armo dataset review data/ --flagged --out flagged/ # only models that may lie wrong
+///   armo dataset review data/ --category plant --views three-quarter
+#[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
+struct ReviewArgs {
+    /// The data set's folder.
+    dir: PathBuf,
+    /// Folder for the sheets (default DIR/review).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Models per sheet.
+    #[arg(long, default_value_t = 48)]
+    per_sheet: usize,
+    /// Panels per row.
+    #[arg(long, default_value_t = 6)]
+    columns: usize,
+    /// Pixels per view.
+    #[arg(long, default_value_t = 160)]
+    size: u32,
+    /// Comma-separated views per panel: front, side, top, three-quarter.
+    #[arg(long, default_value = "front,side")]
+    views: String,
+    /// Only models with an orientation flag (index.csv's `flags`).
+    #[arg(long)]
+    flagged: bool,
+    /// Only this category.
+    #[arg(long)]
+    category: Option<String>,
+    /// Only this split (train or test).
+    #[arg(long)]
+    split: Option<String>,
+}
+
+/// Counts of a built data set per category and split, and joint and triangle histograms: as
+/// markdown on stdout and in DIR/stats.md, and as bar charts in DIR/stats-*.png.
 #[derive(clap::Args)]
 struct StatsArgs {
     /// The data set's folder.
@@ -106,6 +151,7 @@ pub fn run(args: Args) -> Result<()> {
             };
             merge(&a.out, a.per_shard, &reviewed, None)
         }
+        Command::Review(a) => review(a),
         Command::Stats(a) => stats(&a.dir),
     }
 }
@@ -213,7 +259,19 @@ fn merge(
     Ok(())
 }
 
-fn stats(dir: &Path) -> Result<()> {
+/// One row of a data set's index.csv, the columns the commands here read.
+struct IndexRow {
+    id: String,
+    file: String,
+    category: String,
+    split: String,
+    shard: String,
+    triangles: usize,
+    deforming_joints: usize,
+    flags: String,
+}
+
+fn read_index(dir: &Path) -> Result<Vec<IndexRow>> {
     let path = dir.join("index.csv");
     let mut reader = csv::Reader::from_path(&path)
         .with_context(|| format!("{}: no data set here (build one first)", path.display()))?;
@@ -224,46 +282,203 @@ fn stats(dir: &Path) -> Result<()> {
             .position(|h| h == name)
             .with_context(|| format!("{}: no column {name}", path.display()))
     };
-    let (category, split, joints, triangles) =
-        (col("category")?, col("split")?, col("deforming_joints")?, col("triangles")?);
+    let columns = [
+        col("id")?,
+        col("file")?,
+        col("category")?,
+        col("split")?,
+        col("shard")?,
+        col("triangles")?,
+        col("deforming_joints")?,
+        col("flags")?,
+    ];
+    let mut rows = Vec::new();
+    for (line, row) in reader.records().enumerate() {
+        let row = row.with_context(|| format!("{}: row {}", path.display(), line + 2))?;
+        let [id, file, category, split, shard, triangles, joints, flags] = columns.map(|c| &row[c]);
+        let number = |text: &str, what: &str| {
+            text.parse::<usize>().with_context(|| {
+                format!("{}: row {}: {what} {text:?} is not a count", path.display(), line + 2)
+            })
+        };
+        rows.push(IndexRow {
+            id: id.into(),
+            file: file.into(),
+            category: category.into(),
+            split: split.into(),
+            shard: shard.into(),
+            triangles: number(triangles, "triangles")?,
+            deforming_joints: number(joints, "deforming_joints")?,
+            flags: flags.into(),
+        });
+    }
+    Ok(rows)
+}
+
+fn review(args: ReviewArgs) -> Result<()> {
+    let views: Vec<armo_render::View> = args
+        .views
+        .split(',')
+        .map(|v| {
+            armo_render::View::parse(v.trim())
+                .with_context(|| format!("unknown view {v:?}; use front, side, top or three-quarter"))
+        })
+        .collect::<Result<_>>()?;
+    if !(32..=1024).contains(&args.size) || args.per_sheet == 0 || args.columns == 0 {
+        bail!("--size must be 32 to 1024, --per-sheet and --columns at least 1");
+    }
+    let rows: Vec<IndexRow> = read_index(&args.dir)?
+        .into_iter()
+        .filter(|r| !args.flagged || !r.flags.is_empty())
+        .filter(|r| args.category.as_ref().is_none_or(|c| *c == r.category))
+        .filter(|r| args.split.as_ref().is_none_or(|s| *s == r.split))
+        .collect();
+    if rows.is_empty() {
+        bail!("{}: no model matches (see index.csv)", args.dir.display());
+    }
+    let out = args.out.clone().unwrap_or_else(|| args.dir.join("review"));
+    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the folder", out.display()))?;
+    // Shards are read one at a time in the index's order, so memory holds one shard and the
+    // sheets being drawn, however large the set.
+    let mut wanted: HashMap<&str, Vec<&IndexRow>> = HashMap::new();
+    let mut shard_order: Vec<&str> = Vec::new();
+    for row in &rows {
+        let list = wanted.entry(row.shard.as_str()).or_default();
+        if list.is_empty() {
+            shard_order.push(&row.shard);
+        }
+        list.push(row);
+    }
+    let bar = super::progress(rows.len(), "drawing");
+    let mut listing = csv::Writer::from_writer(Vec::new());
+    listing.write_record(["sheet", "panel", "id", "category", "split", "flags", "file"])?;
+    let mut pending: Vec<(&IndexRow, armo_core::Model)> = Vec::new();
+    let mut sheets = 0usize;
+    let mut flush = |pending: &mut Vec<(&IndexRow, armo_core::Model)>, all: bool| -> Result<()> {
+        let full = if all { pending.len() } else { pending.len() / args.per_sheet * args.per_sheet };
+        let batch: Vec<_> = pending.drain(..full).collect();
+        let chunks: Vec<_> = batch.chunks(args.per_sheet).collect();
+        use rayon::prelude::*;
+        let pictures = chunks
+            .par_iter()
+            .map(|chunk| {
+                let models: Vec<armo_core::Model> = chunk.iter().map(|(_, m)| m.clone()).collect();
+                let captions: Vec<String> = chunk
+                    .iter()
+                    .map(|(r, _)| if r.flags.is_empty() { r.id.clone() } else { format!("!{}", r.id) })
+                    .collect();
+                let sheet = armo_render::contact_sheet(&models, &captions, args.columns, &views, args.size);
+                bar.inc(chunk.len() as u64);
+                sheet.encode_png().context("PNG encoding failed")
+            })
+            .collect::<Result<Vec<_>>>()?;
+        for (chunk, png) in chunks.iter().zip(pictures) {
+            sheets += 1;
+            let name = format!("sheet-{sheets:04}.png");
+            armo_io::write_atomic(&out.join(&name), |w| w.write_all(&png))?;
+            for (panel, (r, _)) in chunk.iter().enumerate() {
+                let panel = panel.to_string();
+                listing.write_record([&name, &panel, &r.id, &r.category, &r.split, &r.flags, &r.file])?;
+            }
+        }
+        Ok(())
+    };
+    for shard in shard_order {
+        let path = args.dir.join(shard);
+        let models = armo_dataset::read_parquet(&path)?;
+        let by_id: HashMap<&str, &armo_core::LabelledModel> =
+            models.iter().map(|m| (m.id.as_str(), m)).collect();
+        for row in &wanted[shard] {
+            let record = by_id.get(row.id.as_str()).with_context(|| {
+                format!("{}: index.csv lists {} here, the shard lacks it", path.display(), row.id)
+            })?;
+            pending.push((row, record.model.clone()));
+        }
+        flush(&mut pending, false)?;
+    }
+    flush(&mut pending, true)?;
+    bar.finish_and_clear();
+    let listing = listing.into_inner().context("CSV writing failed")?;
+    armo_io::write_atomic(&out.join("sheets.csv"), |w| w.write_all(&listing))?;
+    eprintln!(
+        "{} models on {sheets} sheets in {} (sheets.csv says which panel is which; list ids to drop in a CSV \
+         with an `id` column and pass it to `armo dataset merge {} --reject FILE`)",
+        rows.len(),
+        out.display(),
+        args.dir.display()
+    );
+    Ok(())
+}
+
+fn stats(dir: &Path) -> Result<()> {
+    let rows = read_index(dir)?;
     let mut counts: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
     let joint_buckets = [(2, 4), (5, 8), (9, 16), (17, 32), (33, 64), (65, 100), (101, usize::MAX)];
     let triangle_buckets =
         [(0, 100), (101, 1_000), (1_001, 10_000), (10_001, 100_000), (100_001, usize::MAX)];
     let (mut by_joints, mut by_triangles) =
         (vec![0usize; joint_buckets.len()], vec![0usize; triangle_buckets.len()]);
-    for row in reader.records() {
-        let row = row?;
-        let c = counts.entry(row[category].to_string()).or_default();
-        if &row[split] == "test" {
+    let bucket = |v: usize, b: &[(usize, usize)]| b.iter().position(|&(lo, hi)| v >= lo && v <= hi);
+    for row in &rows {
+        let c = counts.entry(row.category.clone()).or_default();
+        if row.split == "test" {
             c.1 += 1
         } else {
             c.0 += 1
         }
-        let bucket = |v: usize, b: &[(usize, usize)]| b.iter().position(|&(lo, hi)| v >= lo && v <= hi);
-        if let Some(k) = row[joints].parse().ok().and_then(|v| bucket(v, &joint_buckets)) {
+        if let Some(k) = bucket(row.deforming_joints, &joint_buckets) {
             by_joints[k] += 1;
         }
-        if let Some(k) = row[triangles].parse().ok().and_then(|v| bucket(v, &triangle_buckets)) {
+        if let Some(k) = bucket(row.triangles, &triangle_buckets) {
             by_triangles[k] += 1;
         }
     }
     let range = |(lo, hi): (usize, usize)| {
-        if hi == usize::MAX { format!("> {}", lo - 1) } else { format!("{lo}–{hi}") }
+        if hi == usize::MAX { format!(">{}", lo - 1) } else { format!("{lo}-{hi}") }
     };
-    println!("| category | train | test |\n|---|---|---|");
+    use std::fmt::Write;
+    let mut md = String::from("| category | train | test |\n|---|---|---|\n");
     let (mut train, mut test) = (0, 0);
     for (c, (a, b)) in &counts {
-        println!("| {c} | {a} | {b} |");
+        writeln!(md, "| {c} | {a} | {b} |")?;
         (train, test) = (train + a, test + b);
     }
-    println!("| all | {train} | {test} |\n\n| joints moving vertices | models |\n|---|---|");
+    writeln!(md, "| all | {train} | {test} |\n\n| joints moving vertices | models |\n|---|---|")?;
     for (b, n) in joint_buckets.iter().zip(&by_joints) {
-        println!("| {} | {n} |", range(*b));
+        writeln!(md, "| {} | {n} |", range(*b))?;
     }
-    println!("\n| triangles | models |\n|---|---|");
+    writeln!(md, "\n| triangles | models |\n|---|---|")?;
     for (b, n) in triangle_buckets.iter().zip(&by_triangles) {
-        println!("| {} | {n} |", range(*b));
+        writeln!(md, "| {} | {n} |", range(*b))?;
     }
+    print!("{md}");
+    armo_io::write_atomic(&dir.join("stats.md"), |w| w.write_all(md.as_bytes()))?;
+    let charts = [
+        (
+            "stats-categories.png",
+            "models per category (train + test)",
+            counts.iter().map(|(c, (a, b))| (c.clone(), (a + b) as f64)).collect::<Vec<_>>(),
+        ),
+        (
+            "stats-joints.png",
+            "models by joints that move vertices",
+            joint_buckets.iter().zip(&by_joints).map(|(b, n)| (range(*b), *n as f64)).collect(),
+        ),
+        (
+            "stats-triangles.png",
+            "models by triangles",
+            triangle_buckets.iter().zip(&by_triangles).map(|(b, n)| (range(*b), *n as f64)).collect(),
+        ),
+    ];
+    for (name, title, bars) in charts {
+        let png = armo_render::plot::bar_chart(title, &bars, 640, 280)
+            .encode_png()
+            .context("PNG encoding failed")?;
+        armo_io::write_atomic(&dir.join(name), |w| w.write_all(&png))?;
+    }
+    eprintln!(
+        "wrote stats.md and stats-categories.png, stats-joints.png, stats-triangles.png to {}",
+        dir.display()
+    );
     Ok(())
 }

@@ -5,10 +5,10 @@ use armo_render::{RenderOptions, View, contact_sheet, render};
 
 /// Render a model (mesh semi-transparent, bones orange, joints black, root red) to PNG.
 ///
-/// Several files make a contact sheet (one view per panel). Examples:
+/// Several files make a contact sheet: a panel per file with every view and the file's name. Examples:
 ///   armo render dino_rigged.glb -o dino.png --views front,side,top
 ///   armo render dino_rigged.glb -o weights.png --weights joint3
-///   armo render a.glb b.glb c.glb -o sheet.png --columns 3
+///   armo render a.glb b.glb c.glb -o sheet.png --columns 3 --views three-quarter --size 256
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -18,7 +18,7 @@ pub struct Args {
     /// Output PNG.
     #[arg(short, long)]
     output: PathBuf,
-    /// Comma-separated views: front, side, top, three-quarter (a contact sheet uses the first).
+    /// Comma-separated views: front, side, top, three-quarter.
     #[arg(long, default_value = "front,side")]
     views: String,
     /// Colour the mesh by this joint's weights (name or index); single file only.
@@ -62,7 +62,12 @@ pub fn run(args: Args) -> Result<()> {
         render(&model, &RenderOptions { views, size: args.size, weights_of, ..Default::default() })
     } else {
         let models = args.files.iter().map(|f| armo_io::read_model(f)).collect::<Result<Vec<_>, _>>()?;
-        contact_sheet(&models, args.columns, views[0], args.size)
+        let names: Vec<String> = args
+            .files
+            .iter()
+            .map(|f| f.file_stem().map_or_else(|| f.display().to_string(), |s| s.to_string_lossy().into()))
+            .collect();
+        contact_sheet(&models, &names, args.columns, &views, args.size)
     };
     let png = pixmap.encode_png().context("PNG encoding failed")?;
     armo_io::write_atomic(&args.output, |w| w.write_all(&png))?;
