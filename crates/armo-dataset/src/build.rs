@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{DataError, read_parquet, write_parquet};
 
-/// Thresholds of the filters (defaults as documented on each).
+/// Thresholds of the filters, and the one repair (defaults as documented on each).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Filters {
     /// Fewest triangles (10).
@@ -28,6 +28,11 @@ pub struct Filters {
     /// Fewest and most joints that move vertices, after non-influencing helpers are left out (2, 100).
     pub min_joints: usize,
     pub max_joints: usize,
+    /// Not a filter but the one repair: a model whose orientation is flagged (see
+    /// [`Outcome::flags`]) is turned by the axis-aligned turn that clears its flags and puts
+    /// most end joints (feet) lowest, when that is clearly more than before (off).
+    #[serde(default)]
+    pub fix_up_axis: bool,
     /// Largest share of bones (to joints that move vertices) of (almost) zero length (0.2;
     /// shorter than 0.1% of the model; a single such bone is always allowed).
     pub max_zero_bones: f32,
@@ -43,6 +48,7 @@ impl Default for Filters {
             min_joints: 2,
             max_joints: 100,
             max_zero_bones: 0.2,
+            fix_up_axis: false,
         }
     }
 }
@@ -68,10 +74,14 @@ pub struct Outcome {
     pub scale: f32,
     /// Order-independent hash of the model-space geometry (duplicates share it).
     pub geometry_hash: u64,
-    /// Things a person should look at: `stands_tall` (an animal taller than long: on its tail or
-    /// side?), `lies_flat` (a character lower than 0.6 of its depth: lying down?),
+    /// Things a person should look at: `stands_tall` (an animal taller than long whose joints
+    /// spread mostly up: on its tail?), `lies_flat` (a character lower than 0.6 of its depth: lying down?),
     /// `upside_down` (most end joints below the root in a character).
     pub flags: Vec<String>,
+    /// When `fix_up_axis` turned the model: the file's axis that is +y in model space (`+z`,
+    /// `-x`, ...); the model-space transform is then this turn after `(p − center) · scale`.
+    #[serde(default)]
+    pub up: String,
 }
 
 impl Outcome {
@@ -92,6 +102,7 @@ impl Outcome {
             scale: 1.0,
             geometry_hash: 0,
             flags: Vec::new(),
+            up: String::new(),
         }
     }
 }
@@ -217,7 +228,7 @@ pub fn examine(
         return reject(outcome, code, detail);
     }
     let space = Normalization::model_space(&model.mesh);
-    let normalized = normalize(&model, &space);
+    let mut normalized = normalize(&model, &space);
     outcome.center = space.center.to_array();
     outcome.scale = space.scale;
     outcome.geometry_hash = geometry_hash(&normalized.mesh.positions);
@@ -227,6 +238,14 @@ pub fn examine(
         None => (guess_category(&normalized), "guess".into()),
     };
     outcome.flags = orientation_flags(&normalized, &outcome.category);
+    if filters.fix_up_axis
+        && !outcome.flags.is_empty()
+        && let Some((up, turned)) = upright(&normalized, &outcome.category)
+    {
+        outcome.detail =
+            format!("turned upright (was {}; +y is now the file's {up})", outcome.flags.join(" "));
+        (normalized, outcome.up, outcome.flags) = (turned, up, Vec::new());
+    }
     let record = LabelledModel {
         id: id.to_string(),
         category: outcome.category.clone(),
@@ -351,7 +370,11 @@ fn orientation_flags(model: &Model, category: &str) -> Vec<String> {
     let character = category.ends_with("_character");
     // An animal is longer than it is tall; a character taller than it is deep (its width may
     // be its arm span).
-    if category == "animal" && e.y > e.x.max(e.z) {
+    // Its joints spreading mostly up, not only its box being tall: boxy mobs (a cow, a calf)
+    // and antlered deer are taller than long yet stand right.
+    let upright_spine =
+        model.rig.as_ref().and_then(|r| spread_axis(&r.skeleton)).is_some_and(|a| a.y.abs() > 0.8);
+    if category == "animal" && e.y > e.x.max(e.z) && upright_spine {
         flags.push("stands_tall".to_string());
     }
     if character && e.y < 0.6 * e.z {
@@ -370,6 +393,104 @@ fn orientation_flags(model: &Model, category: &str) -> Vec<String> {
         }
     }
     flags
+}
+
+/// How much more a turn must make the limbs hang down ([`feet_down`]) than they did.
+const MIN_FEET_GAIN: f32 = 0.3;
+
+/// The axis-aligned turn (a quarter turn about x or z, or a half turn) that clears `model`'s
+/// orientation flags and makes its limbs hang down the most ([`feet_down`]), with the file's
+/// axis that now points up; `None` when no turn clears them and gains at least
+/// [`MIN_FEET_GAIN`]. The box stays centred with the same longest side, so the model stays in model
+/// space.
+fn upright(model: &Model, category: &str) -> Option<(String, Model)> {
+    use std::f32::consts::{FRAC_PI_2, PI};
+    let turns = [
+        glam::Quat::from_rotation_x(FRAC_PI_2),
+        glam::Quat::from_rotation_x(-FRAC_PI_2),
+        glam::Quat::from_rotation_z(FRAC_PI_2),
+        glam::Quat::from_rotation_z(-FRAC_PI_2),
+        glam::Quat::from_rotation_x(PI),
+    ];
+    // A turn must clearly bring the limbs down, not only clear a flag.
+    let mut best: Option<(f32, glam::Quat, Model)> = None;
+    let before = feet_down(model);
+    for turn in turns {
+        let mut turned = model.clone();
+        turned.mesh.positions.iter_mut().for_each(|p| *p = turn * *p);
+        if let Some(normals) = &mut turned.mesh.normals {
+            normals.iter_mut().for_each(|n| *n = turn * *n);
+        }
+        let Some(rig) = &mut turned.rig else { return None };
+        rig.skeleton.positions.iter_mut().for_each(|p| *p = turn * *p);
+        if !orientation_flags(&turned, category).is_empty() {
+            continue;
+        }
+        let score = feet_down(&turned);
+        // Earlier turns win ties: quarter turns before the half turn.
+        if score >= before + MIN_FEET_GAIN && best.as_ref().is_none_or(|b| score > b.0) {
+            best = Some((score, turn, turned));
+        }
+    }
+    let (_, turn, turned) = best?;
+    let from = turn.inverse() * Vec3::Y;
+    let axis = from.abs().max_position();
+    let sign = if from[axis] > 0.0 { '+' } else { '-' };
+    Some((format!("{sign}{}", ['x', 'y', 'z'][axis]), turned))
+}
+
+/// How much the limbs hang down, from −1 to 1: the mean, over the joints at the ends of the
+/// chains that move vertices (legs, arms, head, tail), of how straight down the centre of the
+/// vertices each moves lies from it. A standing creature's legs hang below their joints, also
+/// in game rigs whose leg joints sit at the hips; on its tail they stick out sideways, on its
+/// back they point up.
+fn feet_down(model: &Model) -> f32 {
+    let Some(rig) = &model.rig else { return 0.0 };
+    let s = &rig.skeleton;
+    let used = rig.skin.joints_used(s.len());
+    let mut sums = vec![(Vec3::ZERO, 0.0f32); s.len()];
+    for (p, influences) in model.mesh.positions.iter().zip(&rig.skin.influences) {
+        for i in influences {
+            let entry = &mut sums[i.joint as usize];
+            (entry.0, entry.1) = (entry.0 + *p * i.weight, entry.1 + i.weight);
+        }
+    }
+    // A chain's end: a joint that moves vertices with no joint below it that does.
+    let mut moves_below = vec![false; s.len()];
+    for j in (0..s.len()).rev() {
+        if let Some(p) = s.parents[j] {
+            moves_below[p] |= used[j] || moves_below[j];
+        }
+    }
+    let (mut total, mut count) = (0.0f32, 0usize);
+    for j in (0..s.len()).filter(|&j| used[j] && !moves_below[j] && s.parents[j].is_some()) {
+        let (sum, weight) = sums[j];
+        let Some(d) = (sum / weight.max(1e-12) - s.positions[j]).try_normalize() else { continue };
+        total -= d.y;
+        count += 1;
+    }
+    if count == 0 { 0.0 } else { total / count as f32 }
+}
+
+/// The direction along which a skeleton's joints spread most (unit; its sign is arbitrary):
+/// a creature's body axis, head to tail, when its legs are shorter than its body.
+fn spread_axis(s: &armo_core::Skeleton) -> Option<Vec3> {
+    let n = s.positions.len();
+    if n < 3 {
+        return None;
+    }
+    let mean = s.positions.iter().copied().sum::<Vec3>() / n as f32;
+    let mut cov = glam::Mat3::ZERO;
+    for p in &s.positions {
+        let d = *p - mean;
+        cov += glam::Mat3::from_cols(d * d.x, d * d.y, d * d.z);
+    }
+    // Power iteration from a start not orthogonal to any axis.
+    let mut v = Vec3::new(0.577, 0.578, 0.576);
+    for _ in 0..64 {
+        v = (cov * v).try_normalize()?;
+    }
+    Some(v)
 }
 
 /// Where a file's outcome (and, when kept, its model) is kept between runs.
@@ -515,6 +636,7 @@ pub fn assemble(
             "center_z",
             "scale",
             "flags",
+            "up",
         ])
         .map_err(|e| DataError::Format { path: "index.csv".into(), message: e.to_string() })?;
     for split in ["train", "test"] {
@@ -543,6 +665,7 @@ pub fn assemble(
                         o.center[2].to_string(),
                         o.scale.to_string(),
                         o.flags.join(" "),
+                        o.up.clone(),
                     ])
                     .map_err(|e| DataError::Format { path: "index.csv".into(), message: e.to_string() })?;
             }

@@ -82,3 +82,52 @@ fn a_build_keeps_good_models_drops_bad_ones_with_reasons_and_resumes() {
         unique_ids(vec![(input.join("x/a.glb"), input.clone()), (input.join("x/a.fbx"), input.clone())]);
     assert_eq!(ids.iter().map(|(_, id)| id.as_str()).collect::<Vec<_>>(), ["x/a.glb", "x/a.fbx"]);
 }
+
+#[test]
+fn a_model_standing_on_its_tail_is_flagged_and_fix_up_turns_it_onto_its_legs() {
+    // The glTF reading of this Luanti horse stands on its tail (legs sticking out sideways);
+    // a cow of the same game is boxy and taller than long but stands right.
+    let shared = armo_testkit::shared_rigged_dir();
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir_all(&input).unwrap();
+    for name in ["mobs_mc_horse", "mobs_mc_cow"] {
+        std::fs::copy(shared.join(format!("luanti_mobs_mc/{name}.glb")), input.join(format!("{name}.glb")))
+            .unwrap();
+    }
+    let labels = HashMap::from([
+        ("mobs_mc_horse.glb".to_string(), "animal".to_string()),
+        ("mobs_mc_cow.glb".to_string(), "animal".to_string()),
+    ]);
+    let files = unique_ids(scan(&[input.clone()]).unwrap().into_iter().map(|f| (f, input.clone())).collect());
+    let read = |fix_up_axis: bool| {
+        let out = dir.path().join(format!("set-{fix_up_axis}"));
+        let filters = Filters { fix_up_axis, ..Filters::default() };
+        examine_all(&files, &out, &labels, &filters, &|| {}).unwrap();
+        let summary = assemble(&out, 8, &HashSet::new(), None).unwrap();
+        assert_eq!(summary.kept, 2);
+        let index = std::fs::read_to_string(out.join("index.csv")).unwrap();
+        let models: HashMap<String, armo_core::Model> =
+            summary.shards.iter().flat_map(|s| read_parquet(s).unwrap()).map(|r| (r.id, r.model)).collect();
+        (index, models)
+    };
+    let row = |index: &str, id: &str| index.lines().find(|l| l.starts_with(id)).unwrap().to_string();
+    let (index, before) = read(false);
+    assert!(row(&index, "mobs_mc_horse").contains("stands_tall"), "{index}");
+    assert!(!row(&index, "mobs_mc_cow").contains("stands_tall"), "{index}");
+    let (index, after) = read(true);
+    let horse = row(&index, "mobs_mc_horse");
+    assert!(!horse.contains("stands_tall") && horse.ends_with(",+z"), "{horse}");
+    assert!(row(&index, "mobs_mc_cow").ends_with(','), "the cow is left as it was: {index}");
+    assert_eq!(before["mobs_mc_cow"], after["mobs_mc_cow"]);
+    // Turned, the horse is longer than tall, still in model space, and its hooves (the lowest
+    // vertices) are under its legs' joints, not beside them.
+    let horse = &after["mobs_mc_horse"];
+    let (lo, hi) = horse.mesh.bounds().unwrap();
+    let e = hi - lo;
+    assert!(e.z.max(e.x) > e.y, "{e}");
+    assert!(((hi - lo).max_element() - 2.0).abs() < 1e-4 && (lo + hi).length() < 1e-4);
+    let skeleton = &horse.rig.as_ref().unwrap().skeleton;
+    let root = skeleton.roots()[0];
+    assert!(skeleton.positions[root].y > lo.y + 0.4 * e.y, "the body is above the ground");
+}

@@ -15,6 +15,9 @@ use crate::TrainError;
 pub struct DataConfig {
     /// Share of each batch drawn from the real models (the rest from the generator).
     pub real_fraction: f64,
+    /// How the real models' categories are weighted (absent: every category equally).
+    #[serde(default)]
+    pub balance: crate::sampler::Balance,
     /// Probability that an example is posed by the online pose augmentation.
     pub pose_probability: f64,
     /// Largest rotation per joint of a pose, degrees (axis-angle components uniform in ±this).

@@ -14,6 +14,7 @@ pub mod config;
 pub mod dataset;
 pub mod rig;
 pub mod run_dir;
+pub mod sampler;
 pub mod train;
 pub mod training_set;
 pub mod validation;

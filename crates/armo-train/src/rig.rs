@@ -27,8 +27,9 @@ use serde::{Deserialize, Serialize};
 use crate::TrainError;
 use crate::config::TrainConfig;
 use crate::run_dir::{RunDir, load_run, write_file};
+use crate::sampler::{Balance, RealSampler};
 use crate::train::{Progress, Task};
-use crate::training_set::{HELD_OUT_SEED, HeldOut, by_category, posed_in_model_space};
+use crate::training_set::{HELD_OUT_SEED, HeldOut, posed_in_model_space};
 use crate::validation::{ValidationScore, score, summarize};
 
 /// Where the rigger's examples come from and how they are augmented.
@@ -37,6 +38,9 @@ use crate::validation::{ValidationScore, score, summarize};
 pub struct RigDataConfig {
     /// Share of examples drawn from the real models (the rest from the generator).
     pub real_fraction: f64,
+    /// How the real models' categories are weighted (absent: every category equally).
+    #[serde(default)]
+    pub balance: Balance,
     pub pose_probability: f64,
     /// Largest rotation per joint of a pose, degrees.
     pub pose_max_degrees: f32,
@@ -125,8 +129,8 @@ pub struct RigTrainingSet {
     synth: SynthConfig,
     points: usize,
     quantizer: armo_tokens::Quantizer,
-    /// Real training models grouped by category.
-    real: Vec<Vec<LabelledModel>>,
+    /// Real training models, drawn class-balanced.
+    real: RealSampler,
 }
 
 impl RigTrainingSet {
@@ -149,7 +153,12 @@ impl RigTrainingSet {
             resolution: config.synth_resolution,
             ..SynthConfig::default()
         };
-        Self { config, synth, points, quantizer, real: by_category(real) }
+        let real = RealSampler::new(real, config.balance);
+        Self { config, synth, points, quantizer, real }
+    }
+
+    pub fn real_models(&self) -> &RealSampler {
+        &self.real
     }
 
     /// The `size` examples of `step` (drawn in parallel; each from its own seed).
@@ -176,8 +185,7 @@ impl RigTrainingSet {
         let pose = rng.random_bool(c.pose_probability).then_some(c.pose_max_degrees.to_radians());
         let generated;
         let model = if !self.real.is_empty() && rng.random_bool(c.real_fraction) {
-            let group = &self.real[rng.random_range(0..self.real.len())];
-            &group[rng.random_range(0..group.len())].model
+            &self.real.draw(rng).model
         } else {
             let category = Category::ALL[rng.random_range(0..Category::ALL.len())];
             generated = generate(category, rng.random_range(0..HELD_OUT_SEED), &self.synth).model;

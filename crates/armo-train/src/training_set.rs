@@ -13,6 +13,7 @@ use rand_distr::{Distribution, Normal};
 use armo_nn::Example;
 
 use crate::config::DataConfig;
+use crate::sampler::RealSampler;
 
 /// Generated validation skeletons use seeds from here up, far from any training seed.
 pub const HELD_OUT_SEED: u64 = 1 << 40;
@@ -23,8 +24,8 @@ pub struct TrainingSet {
     synth: SynthConfig,
     ordering: Ordering,
     quantizer: Quantizer,
-    /// Real training models grouped by category (each group non-empty).
-    real: Vec<Vec<LabelledModel>>,
+    /// Real training models, drawn class-balanced.
+    real: RealSampler,
 }
 
 impl TrainingSet {
@@ -37,15 +38,16 @@ impl TrainingSet {
         // Skeletons only: the style does not matter.
         let synth =
             SynthConfig { max_joints: config.max_joints, rigs: config.rigs, ..SynthConfig::default() };
-        Self { config, synth, ordering, quantizer, real: by_category(real) }
+        let real = RealSampler::new(real, config.balance);
+        Self { config, synth, ordering, quantizer, real }
     }
 
-    pub fn real_models(&self) -> usize {
-        self.real.iter().map(Vec::len).sum()
+    pub fn real_models(&self) -> &RealSampler {
+        &self.real
     }
 
-    /// The examples of training step `step`: each is real with probability `real_fraction` (a
-    /// category drawn uniformly, then a model of it), else generated (a category drawn
+    /// The examples of training step `step`: each is real with probability `real_fraction`
+    /// (drawn by the config's [`Balance`](crate::sampler::Balance)), else generated (a category drawn
     /// uniformly); then posed with probability `pose_probability`.
     ///
     /// With `length_grouping` g > 1, steps come in groups of g: the group's g·size examples are
@@ -68,8 +70,7 @@ impl TrainingSet {
         while out.len() < size {
             let pose = rng.random_bool(self.config.pose_probability);
             let skeleton = if !self.real.is_empty() && rng.random_bool(self.config.real_fraction) {
-                let group = &self.real[rng.random_range(0..self.real.len())];
-                let model = &group[rng.random_range(0..group.len())];
+                let model = self.real.draw(&mut rng);
                 real_skeleton(&model.model, pose.then_some(self.pose_limit()), &mut rng)
             } else {
                 let category = Category::ALL[rng.random_range(0..Category::ALL.len())];
@@ -125,23 +126,6 @@ impl TrainingSet {
             })
             .collect()
     }
-}
-
-/// The rigged models of `real` grouped by category (each group non-empty), for class-balanced
-/// draws: a category first, then a model of it.
-pub fn by_category(real: Vec<LabelledModel>) -> Vec<Vec<LabelledModel>> {
-    let mut groups: Vec<Vec<LabelledModel>> = Vec::new();
-    let mut names: Vec<String> = Vec::new();
-    for model in real.into_iter().filter(|m| m.model.rig.is_some()) {
-        match names.iter().position(|n| *n == model.category) {
-            Some(i) => groups[i].push(model),
-            None => {
-                names.push(model.category.clone());
-                groups.push(vec![model]);
-            }
-        }
-    }
-    groups
 }
 
 /// A held-out skeleton in model space, and what it is (a model id and pose, a generator seed).
@@ -232,6 +216,7 @@ mod tests {
     fn data(axis_shrink: f32, mirror_probability: f64, joint_jitter: f32) -> TrainingSet {
         let config = DataConfig {
             real_fraction: 0.0,
+            balance: Default::default(),
             pose_probability: 0.0,
             pose_max_degrees: 0.0,
             max_joints: 64,

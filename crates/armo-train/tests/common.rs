@@ -11,6 +11,7 @@ pub fn tiny_run(steps: u64) -> RunConfig {
         model: ArAeConfig::tiny(),
         data: DataConfig {
             real_fraction: 0.0,
+            balance: Default::default(),
             pose_probability: 0.5,
             pose_max_degrees: 20.0,
             max_joints: 16,

@@ -75,6 +75,11 @@ struct BuildArgs {
     /// Largest share of bones shorter than 0.1% of the model.
     #[arg(long, default_value_t = Filters::default().max_zero_bones)]
     max_zero_bones: f32,
+    /// Turn models whose orientation is flagged (an animal standing on its tail, a character
+    /// lying down or upside down) upright: the quarter or half turn that clears the flags and
+    /// puts the feet lowest. index.csv's `up` column names the file's axis that became up.
+    #[arg(long)]
+    fix_up: bool,
 }
 
 /// Join the parts of a data set built by several `armo dataset build --shard i/n` jobs.
@@ -95,7 +100,7 @@ struct MergeArgs {
 ///
 /// OUT gets sheet-NNNN.png and sheets.csv (sheet, panel, id, category, split, flags, file),
 /// panels numbered row by row from 0. Ids with an orientation flag are captioned with a leading
-/// `!`. Put the ids to drop in a CSV with an `id` column and rebuild with --reject (or run
+/// `!`, models that `build --fix-up` turned with the axis now up. Put the ids to drop in a CSV with an `id` column and rebuild with --reject (or run
 /// `armo dataset merge DIR --reject FILE`): they are dropped as `reviewed`.
 ///
 /// Examples:
@@ -122,7 +127,8 @@ struct ReviewArgs {
     /// Comma-separated views per panel: front, side, top, three-quarter.
     #[arg(long, default_value = "front,side")]
     views: String,
-    /// Only models with an orientation flag (index.csv's `flags`).
+    /// Only models with an orientation flag (index.csv's `flags`), or turned upright by
+    /// `build --fix-up` (its `up`), to check the turn.
     #[arg(long)]
     flagged: bool,
     /// Only this category.
@@ -177,6 +183,7 @@ fn build_set(args: BuildArgs) -> Result<()> {
         min_joints: args.min_joints,
         max_joints: args.max_joints,
         max_zero_bones: args.max_zero_bones,
+        fix_up_axis: args.fix_up,
     };
     let mut labels = HashMap::new();
     for path in &args.labels {
@@ -269,6 +276,9 @@ struct IndexRow {
     triangles: usize,
     deforming_joints: usize,
     flags: String,
+    /// The file's axis that `--fix-up` turned to +y ("" when not turned; indexes before the
+    /// column existed have none).
+    up: String,
 }
 
 fn read_index(dir: &Path) -> Result<Vec<IndexRow>> {
@@ -292,6 +302,7 @@ fn read_index(dir: &Path) -> Result<Vec<IndexRow>> {
         col("deforming_joints")?,
         col("flags")?,
     ];
+    let up = headers.iter().position(|h| h == "up");
     let mut rows = Vec::new();
     for (line, row) in reader.records().enumerate() {
         let row = row.with_context(|| format!("{}: row {}", path.display(), line + 2))?;
@@ -310,6 +321,7 @@ fn read_index(dir: &Path) -> Result<Vec<IndexRow>> {
             triangles: number(triangles, "triangles")?,
             deforming_joints: number(joints, "deforming_joints")?,
             flags: flags.into(),
+            up: up.map(|c| row[c].to_string()).unwrap_or_default(),
         });
     }
     Ok(rows)
@@ -329,7 +341,7 @@ fn review(args: ReviewArgs) -> Result<()> {
     }
     let rows: Vec<IndexRow> = read_index(&args.dir)?
         .into_iter()
-        .filter(|r| !args.flagged || !r.flags.is_empty())
+        .filter(|r| !args.flagged || !r.flags.is_empty() || !r.up.is_empty())
         .filter(|r| args.category.as_ref().is_none_or(|c| *c == r.category))
         .filter(|r| args.split.as_ref().is_none_or(|s| *s == r.split))
         .collect();
@@ -365,7 +377,11 @@ fn review(args: ReviewArgs) -> Result<()> {
                 let models: Vec<armo_core::Model> = chunk.iter().map(|(_, m)| m.clone()).collect();
                 let captions: Vec<String> = chunk
                     .iter()
-                    .map(|(r, _)| if r.flags.is_empty() { r.id.clone() } else { format!("!{}", r.id) })
+                    .map(|(r, _)| match (r.flags.is_empty(), r.up.is_empty()) {
+                        (false, _) => format!("!{}", r.id),
+                        (true, false) => format!("{} ({} up)", r.id, r.up),
+                        (true, true) => r.id.clone(),
+                    })
                     .collect();
                 let sheet = armo_render::contact_sheet(&models, &captions, args.columns, &views, args.size);
                 bar.inc(chunk.len() as u64);

@@ -81,6 +81,7 @@ fn train_arae(ArAeArgs { run: args }: ArAeArgs) -> Result<()> {
     let (train, test) = real_models(args.data.as_deref())?;
     let real_validation = held_out_real(&test, 0, run.data.pose_max_degrees, run.model.max_joints);
     let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, train);
+    eprintln!("real models drawn by category: {}", data.real_models().summary());
     let validation = vec![
         ValidationSet {
             name: "generated".into(),
@@ -141,6 +142,7 @@ fn train_rig(RigArgs { run: args }: RigArgs) -> Result<()> {
     let (train, test) = real_models(args.data.as_deref())?;
     let arae = RunConfig::load(&armo_train::RunDir::new(std::path::Path::new(arae_path)).config())?;
     let data = RigTrainingSet::new(data_config.clone(), points, arae.model.quantizer(), train);
+    eprintln!("real models drawn by category: {}", data.real_models().summary());
     let count = train_config.validation_skeletons;
     let real: Vec<HeldOutShape> = test
         .iter()
