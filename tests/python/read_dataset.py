@@ -1,24 +1,34 @@
-"""Documented check (not run by tests/run: pyarrow is not on the test machine): every shard of a data set
-built by `armo dataset build` reads in pyarrow, with as many rows as index.csv lists, and its models are in
-model space (coordinates within [-1, 1]).
+"""pyarrow reads a data set built by `armo dataset build` (run by tests/run): every shard opens,
+its rows are the ones index.csv lists for that shard (same ids, categories and split), and every
+model is in model space (coordinates within [-1, 1]).
 
-    python3 -m venv /tmp/pa && /tmp/pa/bin/pip install pyarrow
-    /tmp/pa/bin/python tests/python/read_dataset.py DATA
+    tests/python/read_dataset.py DATA     # with a Python that has pyarrow
 """
 import csv
 import glob
+import os
 import sys
 
 import pyarrow.parquet as pq
 
 folder = sys.argv[1]
-shards = sorted(glob.glob(f"{folder}/*-*.parquet"))
-rows = 0
+index = list(csv.DictReader(open(os.path.join(folder, "index.csv"))))
+expected = {(r["shard"], r["id"]): r for r in index}
+shards = sorted(glob.glob(os.path.join(folder, "*-*.parquet")))
+assert shards, f"{folder}: no shards"
+seen = set()
 for shard in shards:
+    name = os.path.basename(shard)
     table = pq.read_table(shard)
-    rows += table.num_rows
-    for vertices in table.column("vertices").to_pylist():
-        assert all(-1.0001 <= v <= 1.0001 for v in vertices), shard
-listed = sum(1 for _ in csv.DictReader(open(f"{folder}/index.csv")))
-print(f"{len(shards)} shards, {rows} rows, index.csv lists {listed}")
-sys.exit(0 if rows == listed else 1)
+    for id_, category, vertices in zip(
+        table.column("id").to_pylist(), table.column("category").to_pylist(), table.column("vertices").to_pylist()
+    ):
+        row = expected.get((name, id_))
+        assert row is not None, f"{name}: {id_} is not in index.csv for this shard"
+        assert row["category"] == category, (name, id_, category)
+        assert name.startswith(row["split"] + "-"), (name, row["split"])
+        assert vertices and all(-1.0001 <= v <= 1.0001 for v in vertices), (name, id_)
+        seen.add((name, id_))
+missing = set(expected) - seen
+assert not missing, f"index.csv lists rows no shard has: {sorted(missing)[:5]}"
+print(f"pyarrow: {len(shards)} shards, {len(seen)} rows, as index.csv lists")

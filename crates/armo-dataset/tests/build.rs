@@ -99,7 +99,9 @@ fn a_model_standing_on_its_tail_is_flagged_and_fix_up_turns_it_onto_its_legs() {
         ("mobs_mc_horse.glb".to_string(), "animal".to_string()),
         ("mobs_mc_cow.glb".to_string(), "animal".to_string()),
     ]);
-    let files = unique_ids(scan(&[input.clone()]).unwrap().into_iter().map(|f| (f, input.clone())).collect());
+    let files = unique_ids(
+        scan(std::slice::from_ref(&input)).unwrap().into_iter().map(|f| (f, input.clone())).collect(),
+    );
     let read = |fix_up_axis: bool| {
         let out = dir.path().join(format!("set-{fix_up_axis}"));
         let filters = Filters { fix_up_axis, ..Filters::default() };
