@@ -27,6 +27,8 @@ pub struct SkeletonOptions {
     pub seed: u64,
     /// Latents sampled; the skeleton that fits the mesh best is kept.
     pub candidates: usize,
+    /// Added to a candidate's fit score per joint when one is picked.
+    pub joint_cost: f32,
     /// DDIM steps.
     pub steps: usize,
     /// Classifier-free guidance scale (1 = none).
@@ -43,6 +45,7 @@ impl Default for SkeletonOptions {
             model: None,
             seed: 0,
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
+            joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             steps: sampler.steps,
             guidance: sampler.guidance,
             min_joints: 1,
@@ -61,6 +64,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     // The options that need no model are checked before one is loaded.
     if !(1..=16).contains(&options.candidates) {
         bail!("--candidates must be between 1 and 16");
+    }
+    if !(0.0..=1.0).contains(&options.joint_cost) {
+        bail!("--joint-cost must be between 0 and 1");
     }
     if !(1..=1000).contains(&options.steps) {
         bail!("--steps must be between 1 and 1000");
@@ -81,6 +87,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     }
     method.point_seed = options.seed;
     method.options.candidates = options.candidates;
+    method.joint_cost = options.joint_cost;
     method.options.sampler =
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };
     method.options.decode.min_joints = options.min_joints;

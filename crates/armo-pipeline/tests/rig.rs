@@ -83,10 +83,19 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
     let bounded = SkeletonOptions { min_joints: 3, max_joints: Some(6), ..SkeletonOptions::default() };
     let skeleton = skeleton_method("learned", &bounded).unwrap().skeleton(&mesh).unwrap();
     assert!((3..=6).contains(&skeleton.len()), "{} joints", skeleton.len());
+    // A joint cost far above any fit score picks the candidate with the fewest joints, so never
+    // more than with no cost.
+    let joints = |joint_cost: f32| {
+        let options = SkeletonOptions { joint_cost, ..SkeletonOptions::default() };
+        skeleton_method("learned", &options).unwrap().skeleton(&mesh).unwrap().len()
+    };
+    assert!(joints(1.0) <= joints(0.0), "{} vs {}", joints(1.0), joints(0.0));
     for bad in [
         SkeletonOptions { min_joints: 7, max_joints: Some(6), ..SkeletonOptions::default() },
         SkeletonOptions { max_joints: Some(1000), ..SkeletonOptions::default() },
         SkeletonOptions { candidates: 0, ..SkeletonOptions::default() },
+        SkeletonOptions { joint_cost: -0.1, ..SkeletonOptions::default() },
+        SkeletonOptions { joint_cost: f32::NAN, ..SkeletonOptions::default() },
     ] {
         assert!(skeleton_method("learned", &bad).is_err(), "{bad:?}");
     }

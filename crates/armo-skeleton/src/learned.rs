@@ -2,7 +2,7 @@
 //! surface points → shape tokens → a skeleton latent (by DDIM, or straight from the point encoder
 //! in the direct variant) → grammar-constrained decoding → detokenised skeleton, back in the mesh's
 //! own space. With several candidates, the skeleton that fits the mesh best by a score that needs
-//! no ground truth is kept ([`fit_score`]). Model folders are read here, with armo-io's reader.
+//! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]). Model folders are read here, with armo-io's reader.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -20,12 +20,21 @@ use crate::{RigError, SkeletonMethod};
 /// held-out generated models (docs/RESULTS.md), for about 0.5 s more per 20k-triangle mesh.
 pub const DEFAULT_CANDIDATES: usize = 8;
 
+/// What each joint adds to a candidate's [`fit_score`] when one is picked: the score alone
+/// favours more bones (they cover more surface), so without a cost the pick has more joints than
+/// the rig. Chosen on 256 generated models of a seed used nowhere else (0, 0.001, 0.002, 0.003:
+/// IoU 46.61, 47.95, 48.33, 48.24; CD-J2J 5.75, 5.64, 5.61, 5.66), then reported on the held-out
+/// sets (docs/RESULTS.md).
+pub const DEFAULT_JOINT_COST: f32 = 0.002;
+
 /// A loaded rigger and how it samples.
 pub struct Learned {
     rigger: Rigger,
     pub options: RigOptions,
     /// Seed of the surface points (the sampler's seed is in `options`).
     pub point_seed: u64,
+    /// Added to a candidate's fit score per joint ([`DEFAULT_JOINT_COST`]).
+    pub joint_cost: f32,
 }
 
 impl Learned {
@@ -35,7 +44,7 @@ impl Learned {
             candidates: DEFAULT_CANDIDATES,
             decode: armo_nn::DecodeOptions::greedy(rigger.arae_config.max_joints.min(64)),
         };
-        Self { rigger, options, point_seed: 0 }
+        Self { rigger, options, point_seed: 0, joint_cost: DEFAULT_JOINT_COST }
     }
 
     /// The model of a model folder (an `armo train rig` run): its final weights, else its
@@ -103,7 +112,7 @@ impl Learned {
                 s
             })
             .filter(|s| !s.is_empty() && s.validate().is_ok())
-            .map(|s| (fit_score(&s, &cloud), s))
+            .map(|s| (fit_score(&s, &cloud) + self.joint_cost * s.len() as f32, s))
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, s)| s)
             .ok_or(RigError::Decode)?;

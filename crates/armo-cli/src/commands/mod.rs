@@ -106,6 +106,10 @@ pub struct LearnedArgs {
     /// the mesh best (surface covered by bones, no joint outside) is kept. 1 is fastest.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CANDIDATES)]
     candidates: usize,
+    /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover
+    /// wins, which favours extra joints; higher: fewer joints).
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_JOINT_COST)]
+    joint_cost: f32,
     /// DDIM denoising steps (more: slower, sometimes finer).
     #[arg(long, default_value_t = armo_nn::SamplerOptions::default().steps)]
     steps: usize,
@@ -127,6 +131,7 @@ impl LearnedArgs {
             model: self.model.clone(),
             seed: self.seed,
             candidates: self.candidates,
+            joint_cost: self.joint_cost,
             steps: self.steps,
             guidance: self.guidance,
             min_joints: self.min_joints,
