@@ -95,12 +95,13 @@ struct MergeArgs {
     reject: Option<PathBuf>,
 }
 
-/// Contact sheets of a built data set, for a person to look through quickly as the paper's
-/// authors did: each model's mesh and skeleton (root red) in two views with its id under it.
+/// Contact sheets of a built data set (each model's mesh, skeleton and id) for a person to check.
 ///
-/// OUT gets sheet-NNNN.png and sheets.csv (sheet, panel, id, category, split, flags, file),
-/// panels numbered row by row from 0. Ids with an orientation flag are captioned with a leading
-/// `!`, models that `build --fix-up` turned with the axis now up. Put the ids to drop in a CSV with an `id` column and rebuild with --reject (or run
+/// As the paper's authors looked through their data by hand: each model's mesh and skeleton
+/// (root red) in two views, its id under it. OUT gets sheet-NNNN.png and sheets.csv (sheet,
+/// panel, id, category, split, flags, file), panels numbered row by row from 0. Flagged models
+/// are captioned with a leading `!`; models `build --fix-up` turned, with the axis now up.
+/// Put the ids to drop in a CSV with an `id` column and rebuild with --reject (or run
 /// `armo dataset merge DIR --reject FILE`): they are dropped as `reviewed`.
 ///
 /// Examples:
@@ -139,8 +140,9 @@ struct ReviewArgs {
     split: Option<String>,
 }
 
-/// Counts of a built data set per category and split, and joint and triangle histograms: as
-/// markdown on stdout and in DIR/stats.md, and as bar charts in DIR/stats-*.png.
+/// Counts per category and split, and joint and triangle histograms, as markdown and charts.
+///
+/// The markdown goes to stdout and DIR/stats.md, the bar charts to DIR/stats-*.png.
 #[derive(clap::Args)]
 struct StatsArgs {
     /// The data set's folder.
