@@ -2,7 +2,7 @@
 its rows are the ones index.csv lists for that shard (same ids, categories and split), and every
 model is in model space (coordinates within [-1, 1]).
 
-    tests/python/read_dataset.py DATA     # with a Python that has pyarrow
+    python tests/python/read_dataset.py DATA     # with a Python that has pyarrow
 """
 import csv
 import glob

@@ -564,12 +564,25 @@ fn dataset_review_draws_every_model_with_its_id_and_stats_draws_charts() {
         assert_eq!(sheet.1 % rows, 0, "{name}: {sheet:?}");
         assert!((64 + 8..=64 + 24).contains(&(sheet.1 / rows)), "{name}: {sheet:?}");
     }
+    // Again with fewer sheets: the old second sheet goes, so every sheet is in sheets.csv.
+    let again = armo(&["dataset", "review", &p(&data), "--out", &p(&sheets), "--per-sheet", "8"]);
+    assert!(again.status.success(), "{}", text(&again.stderr));
+    assert!(sheets.join("sheet-0001.png").exists() && !sheets.join("sheet-0002.png").exists());
+    // A folder of the user's is not written into.
+    let theirs = dir.path().join("theirs");
+    std::fs::create_dir_all(&theirs).unwrap();
+    std::fs::write(theirs.join("sheet-0001.png"), b"mine").unwrap();
+    let refused = armo(&["dataset", "review", &p(&data), "--out", &p(&theirs)]);
+    assert!(!refused.status.success() && text(&refused.stderr).contains("not empty"));
+    assert_eq!(std::fs::read(theirs.join("sheet-0001.png")).unwrap(), b"mine");
     // A filter that matches nothing is an error, not an empty folder.
     let none = armo(&["dataset", "review", &p(&data), "--category", "no_such_thing", "--out", &p(&sheets)]);
     assert!(!none.status.success());
     assert!(text(&none.stderr).contains("no model matches"), "{}", text(&none.stderr));
 
     let out = armo(&["dataset", "stats", &p(&data)]);
+    let elsewhere = armo(&["dataset", "stats", &p(&data), "--out", &p(&dir.path().join("stats"))]);
+    assert!(elsewhere.status.success() && dir.path().join("stats/stats.md").exists());
     assert!(out.status.success(), "{}", text(&out.stderr));
     let md = std::fs::read_to_string(data.join("stats.md")).unwrap();
     assert_eq!(md, text(&out.stdout));
@@ -580,7 +593,8 @@ fn dataset_review_draws_every_model_with_its_id_and_stats_draws_charts() {
         .unwrap();
     assert_eq!(all, 8, "{md}");
     for chart in ["stats-categories.png", "stats-joints.png", "stats-triangles.png"] {
-        assert_eq!(image_size(&data.join(chart)), (640, 280), "{chart}");
+        let (w, h) = image_size(&data.join(chart));
+        assert!(w >= 640 && h == 280, "{chart}: {w}×{h}");
     }
 }
 

@@ -29,8 +29,9 @@ pub struct Filters {
     pub min_joints: usize,
     pub max_joints: usize,
     /// Not a filter but the one repair: a model whose orientation is flagged (see
-    /// [`Outcome::flags`]) is turned by the axis-aligned turn that clears its flags and puts
-    /// most end joints (feet) lowest, when that is clearly more than before (off).
+    /// [`Outcome::flags`]) is turned by the axis-aligned turn that clears its flags and makes
+    /// its limbs hang down the most (the vertices each chain's end joint moves lying below it),
+    /// when clearly more than before (off).
     #[serde(default)]
     pub fix_up_axis: bool,
     /// Largest share of bones (to joints that move vertices) of (almost) zero length (0.2;
@@ -457,7 +458,8 @@ fn feet_down(model: &Model) -> f32 {
     }
     // A chain's end: a joint that moves vertices with no joint below it that does.
     let mut moves_below = vec![false; s.len()];
-    for j in (0..s.len()).rev() {
+    // Children before parents (files may list a child first).
+    for j in s.topological_order().into_iter().rev() {
         if let Some(p) = s.parents[j] {
             moves_below[p] |= used[j] || moves_below[j];
         }
@@ -524,7 +526,7 @@ pub fn examine_all(
         Ok(before) if before != settings => {
             return Err(DataError::Format {
                 path: out.display().to_string(),
-                message: "was built with other filters or labels; remove its .parts folder to start over, \
+                message: "was built with other filters or labels (or by an older armo); remove its .parts folder to start over, \
                           or choose another --out"
                     .into(),
             });

@@ -109,8 +109,8 @@ pub fn contact_sheet(
             draw_view(&mut pixmap, model, view, (origin.0 + (v as u32 * size) as f32, origin.1), &options);
         }
         if let Some(label) = captions.get(i) {
-            let label = text::fit(label, panel_w - 4, 1);
-            let x = origin.0 + (panel_w - text::width(&label, 1)) as f32 * 0.5;
+            let label = text::fit(label, panel_w.saturating_sub(4), 1);
+            let x = origin.0 + panel_w.saturating_sub(text::width(&label, 1)) as f32 * 0.5;
             text::draw(&mut pixmap, x, origin.1 + size as f32 + 3.0, &label, 1, [30, 30, 30]);
         }
         // Thin frame between panels.

@@ -8,13 +8,13 @@ pub const GLYPH: u32 = 8;
 
 /// Width of `text` in pixels at `scale`.
 pub fn width(text: &str, scale: u32) -> u32 {
-    text.chars().count() as u32 * GLYPH * scale
+    text.chars().count() as u32 * GLYPH * scale.max(1)
 }
 
-/// `text` cut to at most `pixels` wide at `scale`, its start replaced by `..` when cut (the end of
+/// `text` cut to at most `pixels` wide at `scale` (0 counts as 1, as in [`draw`]), its start replaced by `..` when cut (the end of
 /// an id, a file's name, is what tells models apart).
 pub fn fit(text: &str, pixels: u32, scale: u32) -> String {
-    let room = (pixels / (GLYPH * scale)) as usize;
+    let room = (pixels / (GLYPH * scale.max(1))) as usize;
     let n = text.chars().count();
     if n <= room {
         return text.to_string();

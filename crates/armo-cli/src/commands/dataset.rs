@@ -142,11 +142,15 @@ struct ReviewArgs {
 
 /// Counts per category and split, and joint and triangle histograms, as markdown and charts.
 ///
-/// The markdown goes to stdout and DIR/stats.md, the bar charts to DIR/stats-*.png.
+/// The markdown goes to stdout and OUT/stats.md, the bar charts to OUT/stats-*.png (OUT: DIR
+/// unless --out names another folder, e.g. for a read-only set).
 #[derive(clap::Args)]
 struct StatsArgs {
     /// The data set's folder.
     dir: PathBuf,
+    /// Folder for stats.md and the charts (default DIR).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -160,7 +164,7 @@ pub fn run(args: Args) -> Result<()> {
             merge(&a.out, a.per_shard, &reviewed, None)
         }
         Command::Review(a) => review(a),
-        Command::Stats(a) => stats(&a.dir),
+        Command::Stats(a) => stats(&a.dir, a.out.as_deref().unwrap_or(&a.dir)),
     }
 }
 
@@ -338,8 +342,12 @@ fn review(args: ReviewArgs) -> Result<()> {
                 .with_context(|| format!("unknown view {v:?}; use front, side, top or three-quarter"))
         })
         .collect::<Result<_>>()?;
-    if !(32..=1024).contains(&args.size) || args.per_sheet == 0 || args.columns == 0 {
-        bail!("--size must be 32 to 1024, --per-sheet and --columns at least 1");
+    if !(32..=1024).contains(&args.size)
+        || !(1..=1000).contains(&args.per_sheet)
+        || !(1..=64).contains(&args.columns)
+        || views.len() > 4
+    {
+        bail!("--size must be 32 to 1024, --per-sheet 1 to 1000, --columns 1 to 64, at most 4 --views");
     }
     let rows: Vec<IndexRow> = read_index(&args.dir)?
         .into_iter()
@@ -351,7 +359,7 @@ fn review(args: ReviewArgs) -> Result<()> {
         bail!("{}: no model matches (see index.csv)", args.dir.display());
     }
     let out = args.out.clone().unwrap_or_else(|| args.dir.join("review"));
-    std::fs::create_dir_all(&out).with_context(|| format!("{}: cannot create the folder", out.display()))?;
+    clear_review_folder(&out)?;
     // Shards are read one at a time in the index's order, so memory holds one shard and the
     // sheets being drawn, however large the set.
     let mut wanted: HashMap<&str, Vec<&IndexRow>> = HashMap::new();
@@ -428,7 +436,35 @@ fn review(args: ReviewArgs) -> Result<()> {
     Ok(())
 }
 
-fn stats(dir: &Path) -> Result<()> {
+/// Makes `out` ready for new sheets: created when missing; an earlier review's sheets removed
+/// (so none is left that the new sheets.csv does not list); any other folder with files in it
+/// refused, so no file of the user's is overwritten.
+fn clear_review_folder(out: &Path) -> Result<()> {
+    let is_sheet = |name: &str| {
+        name.strip_prefix("sheet-")
+            .and_then(|n| n.strip_suffix(".png"))
+            .is_some_and(|n| n.len() >= 4 && n.bytes().all(|b| b.is_ascii_digit()))
+    };
+    if out.is_dir() {
+        let names: Vec<String> = std::fs::read_dir(out)
+            .with_context(|| format!("{}: cannot list the folder", out.display()))?
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect();
+        if !names.is_empty() && !names.iter().any(|n| n == "sheets.csv") {
+            bail!(
+                "{}: not empty and not an earlier review (no sheets.csv); choose another --out",
+                out.display()
+            );
+        }
+        for name in names.iter().filter(|n| is_sheet(n)) {
+            std::fs::remove_file(out.join(name))
+                .with_context(|| format!("{}: cannot remove {name}", out.display()))?;
+        }
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the folder", out.display()))
+}
+
+fn stats(dir: &Path, out: &Path) -> Result<()> {
     let rows = read_index(dir)?;
     let mut counts: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
     let joint_buckets = [(2, 4), (5, 8), (9, 16), (17, 32), (33, 64), (65, 100), (101, usize::MAX)];
@@ -470,7 +506,6 @@ fn stats(dir: &Path) -> Result<()> {
         writeln!(md, "| {} | {n} |", range(*b))?;
     }
     print!("{md}");
-    armo_io::write_atomic(&dir.join("stats.md"), |w| w.write_all(md.as_bytes()))?;
     let charts = [
         (
             "stats-categories.png",
@@ -488,15 +523,23 @@ fn stats(dir: &Path) -> Result<()> {
             triangle_buckets.iter().zip(&by_triangles).map(|(b, n)| (range(*b), *n as f64)).collect(),
         ),
     ];
+    let mut files: Vec<(PathBuf, armo_io::Fill<'_>)> =
+        vec![(out.join("stats.md"), Box::new(move |w| w.write_all(md.as_bytes())))];
     for (name, title, bars) in charts {
-        let png = armo_render::plot::bar_chart(title, &bars, 640, 280)
+        // Wide enough that every label fits whole (`complex_character`, `simple_character`).
+        let longest = bars.iter().map(|b| b.0.chars().count()).max().unwrap_or(0) as u32;
+        let width = (bars.len() as u32 * (longest + 1) * armo_render::text::GLYPH + 12).clamp(640, 4096);
+        let png = armo_render::plot::bar_chart(title, &bars, width, 280)
             .encode_png()
             .context("PNG encoding failed")?;
-        armo_io::write_atomic(&dir.join(name), |w| w.write_all(&png))?;
+        files.push((out.join(name), Box::new(move |w| w.write_all(&png))));
     }
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the folder", out.display()))?;
+    // All four files or none: a set's stats never mix two builds.
+    armo_io::write_atomic_all(files)?;
     eprintln!(
         "wrote stats.md and stats-categories.png, stats-joints.png, stats-triangles.png to {}",
-        dir.display()
+        out.display()
     );
     Ok(())
 }
