@@ -391,8 +391,7 @@ fn rig_skin_and_convert_keep_textures_materials_and_animations() {
 /// The skinned vertices of `model`'s clip `name` at every frame, read back from its file.
 fn clip_frames(model: &armo_core::Model, name: &str) -> Vec<Vec<armo_core::Vec3>> {
     let rig = model.rig.as_ref().unwrap();
-    let clip = rig.animations.iter().find(|a| a.name == name).unwrap();
-    clip.poses.iter().map(|pose| armo_core::lbs::deform(&model.mesh.positions, &rig.skin, pose)).collect()
+    rig.clip_vertices(&model.mesh.positions, rig.animation(name).unwrap())
 }
 
 #[test]

@@ -17,6 +17,11 @@ impl Rig {
         Self { skeleton, skin, animations: Vec::new() }
     }
 
+    /// `rest` (the mesh's vertices at rest) moved by the skin to every frame of `clip`.
+    pub fn clip_vertices(&self, rest: &[crate::Vec3], clip: &crate::Animation) -> Vec<Vec<crate::Vec3>> {
+        clip.poses.iter().map(|pose| crate::lbs::deform(rest, &self.skin, pose)).collect()
+    }
+
     /// The clip named `name`, or a message that lists the clips the rig has.
     pub fn animation(&self, name: &str) -> Result<&crate::Animation, String> {
         self.animations.iter().find(|a| a.name == name).ok_or_else(|| {

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use armo_core::{MeshSequence, Vec3, lbs};
+use armo_core::{MeshSequence, Vec3};
 
 use crate::limits::{Limits, read_regular_file};
 use crate::{IoError, write_atomic};
@@ -226,7 +226,7 @@ fn bake_clip(path: &Path, name: Option<&str>) -> Result<MeshSequence, IoError> {
         return Err(no_clip(message));
     }
     let start = clip.times.first().copied().unwrap_or(0.0);
-    let frames = clip.poses.iter().map(|pose| lbs::deform(&model.mesh.positions, &rig.skin, pose)).collect();
+    let frames = rig.clip_vertices(&model.mesh.positions, clip);
     Ok(MeshSequence {
         triangles: model.mesh.triangles.clone(),
         times: clip.times.iter().map(|t| t - start).collect(),
