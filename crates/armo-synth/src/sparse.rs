@@ -77,15 +77,14 @@ pub(crate) fn thin_like_real(b: &mut Blueprint, category: Category, rng: &mut St
     while keep.iter().filter(|k| **k).count() > target {
         let Some(drop) = cheapest(b, &keep, &taste) else { break };
         let partner = mirror[drop].filter(|&p| keep[p]);
-        let left = keep.iter().filter(|k| **k).count() - 1 - usize::from(partner.is_some());
         let mut after = keep.clone();
         after[drop] = false;
         if let Some(p) = partner {
             after[p] = false;
         }
         // A joint that owns no part (a snake's root) moves nothing, so the count that must stay
-        // is of joints that move vertices.
-        if left < MIN_JOINTS || moving_joints(b, &after) < MIN_JOINTS {
+        // is of joints that move vertices (never more than the joints kept).
+        if moving_joints(b, &after) < MIN_JOINTS {
             break;
         }
         keep = after;

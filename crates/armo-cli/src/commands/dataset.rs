@@ -77,7 +77,7 @@ struct BuildArgs {
     max_zero_bones: f32,
     /// Turn models whose orientation is flagged (an animal standing on its tail, a character
     /// lying down or upside down) upright: the quarter or half turn that clears the flags and
-    /// puts the feet lowest. index.csv's `up` column names the file's axis that became up.
+    /// makes the limbs hang down most. index.csv's `up` column names the file's axis that became up.
     #[arg(long)]
     fix_up: bool,
 }
@@ -378,31 +378,39 @@ fn review(args: ReviewArgs) -> Result<()> {
     let mut sheets = 0usize;
     let mut flush = |pending: &mut Vec<(&IndexRow, armo_core::Model)>, all: bool| -> Result<()> {
         let full = if all { pending.len() } else { pending.len() / args.per_sheet * args.per_sheet };
-        let batch: Vec<_> = pending.drain(..full).collect();
-        let chunks: Vec<_> = batch.chunks(args.per_sheet).collect();
+        // Each sheet's rows and models, the models moved, not copied.
+        let mut batch = pending.drain(..full);
+        let mut chunks: Vec<(Vec<&IndexRow>, Vec<armo_core::Model>)> = Vec::new();
+        loop {
+            let chunk: (Vec<_>, Vec<_>) = batch.by_ref().take(args.per_sheet).unzip();
+            if chunk.0.is_empty() {
+                break;
+            }
+            chunks.push(chunk);
+        }
+        drop(batch);
         use rayon::prelude::*;
         let pictures = chunks
             .par_iter()
-            .map(|chunk| {
-                let models: Vec<armo_core::Model> = chunk.iter().map(|(_, m)| m.clone()).collect();
-                let captions: Vec<String> = chunk
+            .map(|(rows, models)| {
+                let captions: Vec<String> = rows
                     .iter()
-                    .map(|(r, _)| match (r.flags.is_empty(), r.up.is_empty()) {
+                    .map(|r| match (r.flags.is_empty(), r.up.is_empty()) {
                         (false, _) => format!("!{}", r.id),
                         (true, false) => format!("{} ({} up)", r.id, r.up),
                         (true, true) => r.id.clone(),
                     })
                     .collect();
-                let sheet = armo_render::contact_sheet(&models, &captions, args.columns, &views, args.size);
-                bar.inc(chunk.len() as u64);
+                let sheet = armo_render::contact_sheet(models, &captions, args.columns, &views, args.size);
+                bar.inc(rows.len() as u64);
                 sheet.encode_png().context("PNG encoding failed")
             })
             .collect::<Result<Vec<_>>>()?;
-        for (chunk, png) in chunks.iter().zip(pictures) {
+        for ((rows, _), png) in chunks.iter().zip(pictures) {
             sheets += 1;
             let name = format!("sheet-{sheets:04}.png");
             armo_io::write_atomic(&out.join(&name), |w| w.write_all(&png))?;
-            for (panel, (r, _)) in chunk.iter().enumerate() {
+            for (panel, r) in rows.iter().enumerate() {
                 let panel = panel.to_string();
                 listing.write_record([&name, &panel, &r.id, &r.category, &r.split, &r.flags, &r.file])?;
             }
@@ -411,14 +419,13 @@ fn review(args: ReviewArgs) -> Result<()> {
     };
     for shard in shard_order {
         let path = args.dir.join(shard);
-        let models = armo_dataset::read_parquet(&path)?;
-        let by_id: HashMap<&str, &armo_core::LabelledModel> =
-            models.iter().map(|m| (m.id.as_str(), m)).collect();
+        let mut by_id: HashMap<String, armo_core::Model> =
+            armo_dataset::read_parquet(&path)?.into_iter().map(|r| (r.id, r.model)).collect();
         for row in &wanted[shard] {
-            let record = by_id.get(row.id.as_str()).with_context(|| {
+            let model = by_id.remove(row.id.as_str()).with_context(|| {
                 format!("{}: index.csv lists {} here, the shard lacks it", path.display(), row.id)
             })?;
-            pending.push((row, record.model.clone()));
+            pending.push((row, model));
         }
         flush(&mut pending, false)?;
     }
