@@ -6,7 +6,6 @@
 
 use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
-use burn::tensor::activation::gelu;
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -199,7 +198,7 @@ impl Denoiser {
             }
         }
         let e = Tensor::<3>::from_data(TensorData::new(data, [times.len(), 1, d]), device);
-        self.time_out.forward(gelu(self.time_hidden.forward(e)))
+        self.time_out.forward(armo_kernels::gelu(self.time_hidden.forward(e)))
     }
 
     /// v predicted for noisy latents `x` `[B, M, C]` at `times`, given shape tokens `[B, Q, D]`.

@@ -1,9 +1,9 @@
-//! Transformer pieces shared by armo's networks: pre-LayerNorm blocks whose attention is burn's
-//! fused `attention` op (flash attention on Flex at inference; differentiable under autodiff),
-//! and a key/value cache for incremental decoding.
+//! Transformer pieces shared by armo's networks: pre-LayerNorm blocks whose attention is fused
+//! (Flex's flash attention forward; under autodiff, [`armo_kernels::attention`]'s one backward
+//! pass), and a key/value cache for incremental decoding.
 
 use burn::module::{Module, ModuleVisitor, Param};
-use burn::nn::{Gelu, LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::module::attention;
 use burn::tensor::ops::AttentionModuleOptions;
 use burn::tensor::{Bool, Device, Tensor};
@@ -47,8 +47,7 @@ impl Attention {
         let q = self.split_heads(self.query.forward(x));
         let k = self.split_heads(self.key.forward(context.clone()));
         let v = self.split_heads(self.value.forward(context));
-        let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: causal };
-        self.output.forward(self.merge_heads(attention(q, k, v, mask, None, options)))
+        self.output.forward(self.merge_heads(armo_kernels::attention(q, k, v, mask, causal)))
     }
 
     /// Self-attention of new positions `x` `[B, T, D]` to everything cached so far plus
@@ -79,7 +78,6 @@ impl Attention {
 pub struct Mlp {
     up: Linear,
     down: Linear,
-    activation: Gelu,
 }
 
 impl Mlp {
@@ -87,12 +85,11 @@ impl Mlp {
         Self {
             up: LinearConfig::new(d_model, hidden).init(device),
             down: LinearConfig::new(hidden, d_model).init(device),
-            activation: Gelu::new(),
         }
     }
 
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        self.down.forward(self.activation.forward(self.up.forward(x)))
+        self.down.forward(armo_kernels::gelu(self.up.forward(x)))
     }
 }
 
