@@ -11,12 +11,22 @@ use crate::{Rig, Skeleton, Skin};
 /// rest position, composed down the hierarchy: `G_j = G_parent · T(p_j) · R_j · T(-p_j)`.
 /// Requires a valid skeleton.
 pub fn pose_transforms(skeleton: &Skeleton, rotations: &[Quat]) -> Vec<Affine3A> {
+    pose_and_scale_transforms(skeleton, rotations, &vec![1.0; skeleton.len()])
+}
+
+/// [`pose_transforms`] where joint `j` also scales its part uniformly by `scales[j]` about its
+/// rest position: `G_j = G_parent · T(p_j) · R_j · S_j · T(-p_j)`. A part grows or shrinks with
+/// everything below it and stays joined to its parent at the joint, so even a rigidly skinned
+/// mesh does not tear.
+pub fn pose_and_scale_transforms(skeleton: &Skeleton, rotations: &[Quat], scales: &[f32]) -> Vec<Affine3A> {
     let mut world = vec![Affine3A::IDENTITY; skeleton.len()];
     for j in skeleton.topological_order() {
         let p = skeleton.positions[j];
-        let local = Affine3A::from_translation(p)
-            * Affine3A::from_quat(rotations[j])
-            * Affine3A::from_translation(-p);
+        let mut turn = Affine3A::from_quat(rotations[j]);
+        if scales[j] != 1.0 {
+            turn *= Affine3A::from_scale(Vec3::splat(scales[j]));
+        }
+        let local = Affine3A::from_translation(p) * turn * Affine3A::from_translation(-p);
         world[j] = match skeleton.parents[j] {
             Some(parent) => world[parent] * local,
             None => local,
@@ -98,5 +108,23 @@ mod tests {
         };
         let out = deform(&[2.0 * Vec3::Y], &skin, &g);
         assert!((out[0] - Vec3::new(-0.5, 1.5, 0.0)).length() < 1e-6);
+    }
+
+    #[test]
+    fn scaling_a_joint_grows_its_part_about_the_joint() {
+        let s = Skeleton {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            positions: vec![Vec3::ZERO, Vec3::Y, 2.0 * Vec3::Y],
+            parents: vec![None, Some(0), Some(1)],
+        };
+        let none = [Quat::IDENTITY; 3];
+        assert_eq!(pose_and_scale_transforms(&s, &none, &[1.0; 3]), pose_transforms(&s, &none));
+        let g = pose_and_scale_transforms(&s, &none, &[1.0, 2.0, 1.0]);
+        let posed = posed_skeleton(&s, &g);
+        // b stays where it is (its part is joined to a there); c, one unit above b, moves to two.
+        assert_eq!(posed.positions[1], Vec3::Y);
+        assert!((posed.positions[2] - 3.0 * Vec3::Y).length() < 1e-6);
+        // A vertex owned by b beside the joint grows away from it.
+        assert!((g[1].transform_point3(Vec3::new(0.5, 1.0, 0.0)) - Vec3::new(1.0, 1.0, 0.0)).length() < 1e-6);
     }
 }

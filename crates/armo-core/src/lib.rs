@@ -21,7 +21,7 @@ mod weld;
 pub use animation::Animation;
 pub use appearance::{Appearance, Image};
 pub use glam::Vec3;
-pub use glam::{Vec2, Vec4};
+pub use glam::{Quat, Vec2, Vec4};
 pub use mesh::{Mesh, MeshError, MeshGroup, bounds_of};
 pub use model::{LabelledModel, Model, ModelError, Rig};
 pub use sequence::{MeshSequence, SequenceError};

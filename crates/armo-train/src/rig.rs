@@ -29,7 +29,7 @@ use crate::config::TrainConfig;
 use crate::run_dir::{RunDir, load_run, write_file};
 use crate::sampler::{Balance, RealSampler};
 use crate::train::{Progress, Task};
-use crate::training_set::{HELD_OUT_SEED, HeldOut, posed_in_model_space};
+use crate::training_set::{HELD_OUT_SEED, HeldOut, Reshape, posed_in_model_space, reshaped_in_model_space};
 use crate::validation::{ValidationScore, score, summarize};
 
 /// Where the rigger's examples come from and how they are augmented.
@@ -47,6 +47,12 @@ pub struct RigDataConfig {
     /// Examples with more joints are skipped (≤ the ArAE's `max_joints`).
     pub max_joints: usize,
     pub mirror_probability: f64,
+    /// Part resizing after posing ([`Reshape::part_scale`]; 0 = off, as runs before it).
+    #[serde(default)]
+    pub part_scale: f32,
+    /// Proportions ([`Reshape::axis_shrink`]; 0 = off, as runs before it).
+    #[serde(default)]
+    pub axis_shrink: f32,
     /// Generated shapes, the runs before faceted shapes existed: the share of the low-poly style
     /// (the rest smooth). Give this or `style_mix`; neither means each category's default mix
     /// ([`StyleWeights::default_for`]).
@@ -99,6 +105,9 @@ fn check_data(d: &RigDataConfig, t: &TrainConfig) -> Result<(), String> {
         .all(|p| (0.0..=1.0).contains(p))
     {
         return Err("data: probabilities must be in [0, 1]".into());
+    }
+    if !(0.0..=1.0).contains(&d.part_scale) || !(0.0..0.9).contains(&d.axis_shrink) {
+        return Err("data: part_scale must be in [0, 1] and axis_shrink in [0, 0.9)".into());
     }
     match (d.lowpoly_share, d.style_mix) {
         (Some(_), Some(_)) => return Err("data: give lowpoly_share or style_mix, not both".into()),
@@ -191,7 +200,8 @@ impl RigTrainingSet {
             generated = generate(category, rng.random_range(0..HELD_OUT_SEED), &self.synth).model;
             &generated
         };
-        let (mesh, mut skeleton) = posed_in_model_space(model, pose, rng)?;
+        let reshape = Reshape { pose, part_scale: c.part_scale, axis_shrink: c.axis_shrink };
+        let (mesh, mut skeleton) = reshaped_in_model_space(model, reshape, rng)?;
         let mut cloud = PointCloud::sample(&mesh, self.points, rng.random())?;
         if skeleton.is_empty() || skeleton.len() > c.max_joints {
             return None;

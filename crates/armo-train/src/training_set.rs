@@ -2,8 +2,10 @@
 //! class-balanced, with the online pose augmentation of paper §5.1. A batch depends only on
 //! (seed, step), so a resumed run sees exactly the batches it would have seen.
 
-use armo_core::lbs::{pose_transforms, posed_skeleton, random_pose, random_rotations};
-use armo_core::{LabelledModel, Mesh, Model, Normalization, Skeleton, bounds_of};
+use armo_core::lbs::{
+    deform, pose_and_scale_transforms, pose_transforms, posed_skeleton, random_pose, random_rotations,
+};
+use armo_core::{LabelledModel, Mesh, Model, Normalization, Quat, Skeleton, Vec3, bounds_of};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Ordering, Quantizer};
 use rand::rngs::StdRng;
@@ -166,11 +168,61 @@ pub fn real_skeleton(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Opti
 
 /// A rigged model's mesh and skeleton in model space, posed as [`real_skeleton`] describes.
 pub fn posed_in_model_space(model: &Model, pose: Option<f32>, rng: &mut StdRng) -> Option<(Mesh, Skeleton)> {
+    reshaped_in_model_space(model, Reshape { pose, ..Reshape::default() }, rng)
+}
+
+/// How a training example's rig is changed before it is put in model space; all off by default.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reshape {
+    /// Largest rotation per joint of a random pose, radians (none: the rest pose).
+    pub pose: Option<f32>,
+    /// Each joint, with probability [`PART_SCALE_PROBABILITY`], scales its part (and all below
+    /// it) about itself by a factor in [e^−this, e^this]: limbs, tails and heads change size.
+    pub part_scale: f32,
+    /// Each axis is shrunk by a random factor in [1 − this, 1] (proportions change).
+    pub axis_shrink: f32,
+}
+
+/// The share of joints whose parts [`Reshape::part_scale`] resizes: a few parts per model, so
+/// the scale does not compound down every long chain.
+pub const PART_SCALE_PROBABILITY: f64 = 0.25;
+
+/// A rigged model's mesh and skeleton, changed by `reshape` (the mesh deformed by its own
+/// weights), in model space fitted to the changed mesh. Draws nothing for what is off, so
+/// [`posed_in_model_space`] sees the draws it always did.
+pub fn reshaped_in_model_space(
+    model: &Model,
+    reshape: Reshape,
+    rng: &mut StdRng,
+) -> Option<(Mesh, Skeleton)> {
     let rig = model.rig.as_ref()?;
-    let (skeleton, positions) = match pose {
-        Some(limit) => random_pose(rig, &model.mesh.positions, rng, limit),
-        None => (rig.skeleton.clone(), model.mesh.positions.clone()),
+    let joints = rig.skeleton.len();
+    let (mut skeleton, mut positions) = match (reshape.pose, reshape.part_scale > 0.0) {
+        (None, false) => (rig.skeleton.clone(), model.mesh.positions.clone()),
+        (Some(limit), false) => random_pose(rig, &model.mesh.positions, rng, limit),
+        (pose, true) => {
+            let rotations = match pose {
+                Some(limit) => random_rotations(rng, joints, limit),
+                None => vec![Quat::IDENTITY; joints],
+            };
+            let a = reshape.part_scale;
+            let scales: Vec<f32> = (0..joints)
+                .map(|_| {
+                    if rng.random_bool(PART_SCALE_PROBABILITY) { rng.random_range(-a..=a).exp() } else { 1.0 }
+                })
+                .collect();
+            let transforms = pose_and_scale_transforms(&rig.skeleton, &rotations, &scales);
+            (
+                posed_skeleton(&rig.skeleton, &transforms),
+                deform(&model.mesh.positions, &rig.skin, &transforms),
+            )
+        }
     };
+    if reshape.axis_shrink > 0.0 {
+        let shrink = reshape.axis_shrink.min(0.9);
+        let scale = Vec3::from_array(std::array::from_fn(|_| 1.0 - rng.random_range(0.0..shrink)));
+        positions.iter_mut().chain(&mut skeleton.positions).for_each(|p| *p *= scale);
+    }
     let (lo, hi) = bounds_of(&positions)?;
     let space = Normalization::fit_bounds(lo, hi, 2.0);
     let mesh = Mesh {
@@ -246,6 +298,42 @@ mod tests {
             moved += s.positions.iter().zip(&rest.positions).filter(|(a, b)| a.distance(**b) > 1e-4).count();
         }
         assert!(moved > 0);
+    }
+
+    #[test]
+    fn reshaping_resizes_parts_and_keeps_mesh_and_skeleton_together() {
+        let model = armo_testkit::rigged_tube(2.0, 9, 4);
+        let draw = |reshape: Reshape, seed: u64| {
+            reshaped_in_model_space(&model, reshape, &mut StdRng::seed_from_u64(seed)).unwrap()
+        };
+        // Off, it is the posing it always was, draw for draw.
+        let pose = Some(0.3);
+        let posed = posed_in_model_space(&model, pose, &mut StdRng::seed_from_u64(3)).unwrap();
+        assert_eq!(draw(Reshape { pose, ..Reshape::default() }, 3), posed);
+        let rest = draw(Reshape::default(), 0);
+        let lengths = |s: &Skeleton| -> Vec<f32> {
+            (1..s.len()).map(|j| s.positions[j].distance(s.positions[s.parents[j].unwrap()])).collect()
+        };
+        let mut resized = 0;
+        for seed in 0..20 {
+            let (mesh, skeleton) = draw(Reshape { pose: None, part_scale: 0.3, axis_shrink: 0.3 }, seed);
+            assert_eq!(skeleton.parents, rest.1.parents);
+            assert!(
+                mesh.positions.iter().chain(&skeleton.positions).all(|p| p.abs().max_element() <= 1.0 + 1e-5)
+            );
+            // Bones keep the ratios of a uniform scale unless a part was resized.
+            let (a, b) = (lengths(&skeleton), lengths(&rest.1));
+            let ratios: Vec<f32> = a.iter().zip(&b).map(|(x, y)| x / y).collect();
+            if ratios.iter().any(|r| (r - ratios[0]).abs() > 1e-3) {
+                resized += 1;
+            }
+            // The mesh still wraps the joints: every joint is near some vertex ring's centre.
+            for p in &skeleton.positions {
+                let nearest = mesh.positions.iter().map(|v| v.distance(*p)).fold(f32::MAX, f32::min);
+                assert!(nearest < 0.5, "a joint left its mesh: {nearest}");
+            }
+        }
+        assert!(resized > 3, "{resized} of 20 draws resized a part");
     }
 
     #[test]
