@@ -5,9 +5,9 @@
 //! of the samples; and under autodiff burn's attention is a dozen separate differentiable ops
 //! (scores, masks, a five-pass softmax), each with its own backward pass and allocation. Here
 //! GELU is computed with branch-free arithmetic that the compiler vectorises (AVX2 + FMA when
-//! the CPU has them, chosen at run time), within 4e-7·(1 + |x|) of exact; attention runs Flex's
-//! own fused (flash) kernel forward and one hand-written backward pass that recomputes the
-//! weights with a vectorised softmax.
+//! the CPU has them, chosen at run time), within 4e-7·(1 + |x|) of exact; attention under
+//! autodiff is two GEMMs around a vectorised, masked softmax, and one hand-written backward pass
+//! from the weights it kept. Without autodiff (inference) attention is Flex's own kernel.
 //!
 //! Callers use the tensor-level functions ([`gelu`], [`attention`]); the traits are the seam a
 //! GPU backend would implement.
@@ -194,9 +194,9 @@ impl<B: BackwardKernels> Backward<B, 1> for FusedGelu {
     }
 }
 
-/// The backward step of [`FusedOps::fused_attention`]: the weights are recomputed from q and k
-/// (the forward pass never materialises them), then `dV = Pᵀ·dO`, `dP = dO·Vᵀ`,
-/// `dS = softmax_backward(P, dP)`, `dQ = dS·K`, `dK = dSᵀ·Q`.
+/// The backward step of [`FusedOps::fused_attention`] under autodiff, from the weights `P` the
+/// forward pass kept: `dV = Pᵀ·dO`, `dP = dO·Vᵀ`, `dS = softmax_backward(P, dP)`, `dQ = dS·K`,
+/// `dK = dSᵀ·Q`.
 #[derive(Debug)]
 struct FusedAttention;
 
@@ -205,26 +205,19 @@ struct AttentionState<B: Backend> {
     q: FloatTensor<B>,
     k: FloatTensor<B>,
     v: FloatTensor<B>,
-    mask: Option<BoolTensor<B>>,
-    causal: bool,
+    weights: FloatTensor<B>,
+    scale: f32,
 }
 
 impl<B: BackwardKernels> Backward<B, 3> for FusedAttention {
     type State = AttentionState<B>;
 
     fn backward(self, ops: Ops<Self::State, 3>, grads: &mut Gradients, _: &mut Checkpointer) {
-        let AttentionState { q, k, v, mask, causal } = ops.state;
+        let AttentionState { q, k, v, weights, scale } = ops.state;
         let [node_q, node_k, node_v] = ops.parents;
         let grad_out = grads.consume::<B>(&ops.node);
-        let [.., head_dim] = q.shape().dims::<4>();
-        let scale = 1.0 / (head_dim as f32).sqrt();
-        let scores = B::float_matmul(q.clone(), B::float_transpose(k.clone()));
-        let weights = B::attention_weights(scores, mask, causal, scale);
         if let Some(node) = node_v {
-            grads.register::<B>(
-                node.id,
-                B::float_matmul(B::float_transpose(weights.clone()), grad_out.clone()),
-            );
+            grads.register::<B>(node.id, B::float_matmul(B::float_transpose(weights.clone()), grad_out.clone()));
         }
         if node_q.is_none() && node_k.is_none() {
             return;
@@ -285,9 +278,15 @@ fn tracked_attention<B: FusedOps + BackwardKernels, C: CheckpointStrategy>(
     };
     match FusedAttention.prepare::<C>([q.node(), k.node(), v.node()]).compute_bound().stateful() {
         OpsKind::Tracked(prep) => {
+            // Two GEMMs around the vectorised softmax, keeping the weights for the backward
+            // pass (Flex's kernels would compute them with a scalar softmax and drop them).
             let (q, k, v) = (q.into_primitive(), k.into_primitive(), v.into_primitive());
-            let out = forward(q.clone(), k.clone(), v.clone(), mask.clone());
-            prep.finish(AttentionState { q, k, v, mask, causal }, out)
+            let [.., head_dim] = q.shape().dims::<4>();
+            let scale = 1.0 / (head_dim as f32).sqrt();
+            let scores = B::float_matmul(q.clone(), B::float_transpose(k.clone()));
+            let weights = B::attention_weights(scores, mask, causal, scale);
+            let out = B::float_matmul(weights.clone(), v.clone());
+            prep.finish(AttentionState { q, k, v, weights, scale }, out)
         }
         OpsKind::UnTracked(prep) => {
             prep.finish(forward(q.into_primitive(), k.into_primitive(), v.into_primitive(), mask))

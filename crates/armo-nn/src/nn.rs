@@ -1,6 +1,6 @@
 //! Transformer pieces shared by armo's networks: pre-LayerNorm blocks whose attention is fused
-//! (Flex's flash attention forward; under autodiff, [`armo_kernels::attention`]'s one backward
-//! pass), and a key/value cache for incremental decoding.
+//! ([`armo_kernels::attention`]: Flex's own kernel at inference, one forward and one backward
+//! step under autodiff), and a key/value cache for incremental decoding.
 
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
