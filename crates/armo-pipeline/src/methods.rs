@@ -29,6 +29,8 @@ pub struct SkeletonOptions {
     pub candidates: usize,
     /// Added to a candidate's fit score per joint when one is picked.
     pub joint_cost: f32,
+    /// Weight of a candidate's disagreement with the others when one is picked.
+    pub consensus: f32,
     /// DDIM steps.
     pub steps: usize,
     /// Classifier-free guidance scale (1 = none).
@@ -46,6 +48,7 @@ impl Default for SkeletonOptions {
             seed: 0,
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
+            consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
             steps: sampler.steps,
             guidance: sampler.guidance,
             min_joints: 1,
@@ -68,6 +71,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     if !(0.0..=1.0).contains(&options.joint_cost) {
         bail!("--joint-cost must be between 0 and 1");
     }
+    if !(0.0..=10.0).contains(&options.consensus) {
+        bail!("--consensus must be between 0 and 10");
+    }
     if !(1..=1000).contains(&options.steps) {
         bail!("--steps must be between 1 and 1000");
     }
@@ -88,6 +94,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.point_seed = options.seed;
     method.options.candidates = options.candidates;
     method.joint_cost = options.joint_cost;
+    method.consensus = options.consensus;
     method.options.sampler =
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };
     method.options.decode.min_joints = options.min_joints;

@@ -27,6 +27,13 @@ pub const DEFAULT_CANDIDATES: usize = 8;
 /// sets (docs/RESULTS.md).
 pub const DEFAULT_JOINT_COST: f32 = 0.002;
 
+/// How much a candidate's disagreement with the others (its mean CD-J2J to them, model space)
+/// adds to its score when one is picked: the candidate the samples agree on is the one the model
+/// is surest of (a minimum-Bayes-risk pick). Chosen on the same 256 generated models as
+/// [`DEFAULT_JOINT_COST`] (weights 0, 0.5, 1, 2, 3, 4, 8: IoU 48.33, 50.71, 52.12, 53.14, 52.91,
+/// 53.29, 52.82; CD-J2J 5.61, 5.36, 5.16, 5.06, 5.09, 5.05, 5.07).
+pub const DEFAULT_CONSENSUS: f32 = 4.0;
+
 /// A loaded rigger and how it samples.
 pub struct Learned {
     rigger: Rigger,
@@ -35,6 +42,8 @@ pub struct Learned {
     pub point_seed: u64,
     /// Added to a candidate's fit score per joint ([`DEFAULT_JOINT_COST`]).
     pub joint_cost: f32,
+    /// Weight of a candidate's disagreement with the others ([`DEFAULT_CONSENSUS`]).
+    pub consensus: f32,
 }
 
 impl Learned {
@@ -44,7 +53,7 @@ impl Learned {
             candidates: DEFAULT_CANDIDATES,
             decode: armo_nn::DecodeOptions::greedy(rigger.arae_config.max_joints.min(64)),
         };
-        Self { rigger, options, point_seed: 0, joint_cost: DEFAULT_JOINT_COST }
+        Self { rigger, options, point_seed: 0, joint_cost: DEFAULT_JOINT_COST, consensus: DEFAULT_CONSENSUS }
     }
 
     /// The model of a model folder (an `armo train rig` run): its final weights, else its
@@ -101,7 +110,7 @@ impl Learned {
         let (lo, hi) = local.bounds().ok_or(RigError::EmptyMesh)?;
         let config = &self.rigger.arae_config;
         let (tokens, network) = self.rigger.skeleton_tokens(&cloud, &self.options);
-        let mut best = tokens
+        let candidates: Vec<Skeleton> = tokens
             .iter()
             .filter_map(|t| detokenize(t, config.vocab(), config.quantizer(), Strictness::Repair).ok())
             .map(|d| {
@@ -112,7 +121,12 @@ impl Learned {
                 s
             })
             .filter(|s| !s.is_empty() && s.validate().is_ok())
-            .map(|s| (fit_score(&s, &cloud) + self.joint_cost * s.len() as f32, s))
+            .collect();
+        let disagreement = disagreement(&candidates, self.consensus);
+        let mut best = candidates
+            .into_iter()
+            .zip(disagreement)
+            .map(|(s, d)| (fit_score(&s, &cloud) + self.joint_cost * s.len() as f32 + self.consensus * d, s))
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, s)| s)
             .ok_or(RigError::Decode)?;
@@ -151,6 +165,24 @@ impl SkeletonMethod for Learned {
     }
 }
 
+/// Each candidate's mean CD-J2J (model space) to the other candidates; all 0 when `weight` is 0
+/// or there is no other candidate (nothing to compute).
+fn disagreement(candidates: &[Skeleton], weight: f32) -> Vec<f32> {
+    let n = candidates.len();
+    if weight == 0.0 || n < 2 {
+        return vec![0.0; n];
+    }
+    let mut sum = vec![0.0f32; n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let d = armo_eval::joint_chamfer(&candidates[i], &candidates[j], &Normalization::IDENTITY) as f32;
+            sum[i] += d;
+            sum[j] += d;
+        }
+    }
+    sum.iter().map(|s| s / (n - 1) as f32).collect()
+}
+
 /// How badly a skeleton (model space) fits a shape, without ground truth; lower is better. The
 /// mean distance from the surface to the nearest bone (a skeleton that reaches every limb leaves
 /// no surface far from a bone), plus how far joints stand outside the surface (a joint is outside
@@ -185,4 +217,27 @@ pub fn fit_score(skeleton: &Skeleton, cloud: &PointCloud) -> f32 {
         .sum::<f32>()
         / skeleton.len().max(1) as f32;
     coverage + outside
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(offset: f32) -> Skeleton {
+        Skeleton {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            positions: (0..3).map(|i| Vec3::new(offset, 0.3 * i as f32, 0.0)).collect(),
+            parents: vec![None, Some(0), Some(1)],
+        }
+    }
+
+    #[test]
+    fn the_candidate_between_the_others_disagrees_least() {
+        let candidates = [chain(-0.2), chain(0.0), chain(0.25)];
+        let d = disagreement(&candidates, 1.0);
+        assert!(d[1] < d[0] && d[1] < d[2], "{d:?}");
+        // Off, or with nothing to compare with, it costs nothing.
+        assert_eq!(disagreement(&candidates, 0.0), vec![0.0; 3]);
+        assert_eq!(disagreement(&candidates[..1], 1.0), vec![0.0]);
+    }
 }

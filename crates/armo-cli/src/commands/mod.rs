@@ -110,6 +110,10 @@ pub struct LearnedArgs {
     /// wins, which favours extra joints; higher: fewer joints).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_JOINT_COST)]
     joint_cost: f32,
+    /// Weight of a candidate's disagreement with the other candidates (its mean joint distance
+    /// to them) in the pick: the skeleton the samples agree on wins more often (0: fit alone).
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CONSENSUS)]
+    consensus: f32,
     /// DDIM denoising steps (more: slower, sometimes finer).
     #[arg(long, default_value_t = armo_nn::SamplerOptions::default().steps)]
     steps: usize,
@@ -132,6 +136,7 @@ impl LearnedArgs {
             seed: self.seed,
             candidates: self.candidates,
             joint_cost: self.joint_cost,
+            consensus: self.consensus,
             steps: self.steps,
             guidance: self.guidance,
             min_joints: self.min_joints,
