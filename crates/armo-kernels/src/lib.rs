@@ -217,7 +217,10 @@ impl<B: BackwardKernels> Backward<B, 3> for FusedAttention {
         let [node_q, node_k, node_v] = ops.parents;
         let grad_out = grads.consume::<B>(&ops.node);
         if let Some(node) = node_v {
-            grads.register::<B>(node.id, B::float_matmul(B::float_transpose(weights.clone()), grad_out.clone()));
+            grads.register::<B>(
+                node.id,
+                B::float_matmul(B::float_transpose(weights.clone()), grad_out.clone()),
+            );
         }
         if node_q.is_none() && node_k.is_none() {
             return;
