@@ -103,7 +103,8 @@ pub struct LearnedArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Skeletons decoded per mesh (the first greedily, the others sampled); the one that fits
-    /// the mesh best (surface covered by bones, no joint outside) is kept. 1 is fastest.
+    /// the mesh best (surface covered by bones, no joint outside) and agrees most with the others
+    /// is kept. 1 is fastest.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CANDIDATES)]
     candidates: usize,
     /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover

@@ -12,7 +12,8 @@ use rayon::prelude::*;
 /// The skeleton comes from the learned rigger and the model shipped inside armo (1,024 surface
 /// points → a point encoder → autoregressive decoding under the token grammar, paper §4.2; the
 /// shipped model is the direct variant, and --model takes a latent-diffusion one too); 8
-/// skeletons are decoded and the one that fits the mesh best is kept. --method geometric uses the
+/// skeletons are decoded and the one that fits the mesh best and agrees most with the others is
+/// kept. --method geometric uses the
 /// geometric baseline instead. The same input and --seed always give the same rig.
 ///
 /// Examples:
