@@ -92,13 +92,18 @@ mod tests {
     use super::*;
     use crate::Influence;
 
-    #[test]
-    fn rotating_the_middle_joint_bends_the_tip() {
-        let s = Skeleton {
+    /// Three joints up the y axis, one unit apart.
+    fn chain() -> Skeleton {
+        Skeleton {
             names: vec!["a".into(), "b".into(), "c".into()],
             positions: vec![Vec3::ZERO, Vec3::Y, 2.0 * Vec3::Y],
             parents: vec![None, Some(0), Some(1)],
-        };
+        }
+    }
+
+    #[test]
+    fn rotating_the_middle_joint_bends_the_tip() {
+        let s = chain();
         let quarter = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
         let g = pose_transforms(&s, &[Quat::IDENTITY, quarter, Quat::IDENTITY]);
         // The tip (at y=2) turns about (0,1,0) by 90° about z: to (-1, 1, 0).
@@ -112,11 +117,7 @@ mod tests {
 
     #[test]
     fn scaling_a_joint_grows_its_part_about_the_joint() {
-        let s = Skeleton {
-            names: vec!["a".into(), "b".into(), "c".into()],
-            positions: vec![Vec3::ZERO, Vec3::Y, 2.0 * Vec3::Y],
-            parents: vec![None, Some(0), Some(1)],
-        };
+        let s = chain();
         let none = [Quat::IDENTITY; 3];
         assert_eq!(pose_and_scale_transforms(&s, &none, &[1.0; 3]), pose_transforms(&s, &none));
         let g = pose_and_scale_transforms(&s, &none, &[1.0, 2.0, 1.0]);

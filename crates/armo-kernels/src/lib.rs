@@ -13,6 +13,7 @@
 //! GPU backend would implement.
 
 mod gelu;
+mod simd;
 mod softmax;
 
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
@@ -304,7 +305,7 @@ mod tests {
 
     type Reference = fn(Tensor<2>) -> Tensor<2>;
 
-    fn max_difference(a: Tensor<2>, b: Tensor<2>) -> f32 {
+    fn max_difference<const D: usize>(a: Tensor<D>, b: Tensor<D>) -> f32 {
         (a - b).abs().max().into_scalar()
     }
 
@@ -358,18 +359,14 @@ mod tests {
             });
             let fused = attention(q.clone(), k.clone(), v.clone(), mask.clone(), causal);
             let burns = burns_attention(q.clone(), k.clone(), v.clone(), mask, causal);
-            assert!(max_difference4(fused.clone(), burns.clone()) < 1e-5, "{tq}×{tk} forward");
+            assert!(max_difference(fused.clone(), burns.clone()) < 1e-5, "{tq}×{tk} forward");
             let g_fused = (fused * w.clone()).sum().backward();
             let g_burns = (burns * w).sum().backward();
             for (name, t) in [("q", &q), ("k", &k), ("v", &v)] {
                 let (a, b) = (t.grad(&g_fused).unwrap(), t.grad(&g_burns).unwrap());
-                assert!(max_difference4(a, b) < 1e-5, "{tq}×{tk} causal {causal} mask {masked}: d{name}");
+                assert!(max_difference(a, b) < 1e-5, "{tq}×{tk} causal {causal} mask {masked}: d{name}");
             }
         }
-    }
-
-    fn max_difference4(a: Tensor<4>, b: Tensor<4>) -> f32 {
-        (a - b).abs().max().into_scalar()
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Attention-weight softmax over rows and its backward pass, for `f32` slices. Each pass over a
 //! row is branch-free so that it vectorises; masked keys get weight exactly 0.
 
-use crate::gelu::exp_nonpositive;
+use crate::simd::{exp_nonpositive, with_avx2};
 
 /// Which keys a row of attention weights may see.
 #[derive(Clone, Copy, Debug)]
@@ -15,7 +15,7 @@ pub struct Visibility<'a> {
 /// Each row (of `keys` scores): `softmax(scale · s)` over the visible keys, 0 elsewhere; a row
 /// with no visible key is all 0.
 pub fn softmax_rows(scores: &mut [f32], keys: usize, scale: f32, visibility: Visibility) {
-    crate::gelu::with_avx2(|| {
+    with_avx2(|| {
         for (r, row) in scores.chunks_exact_mut(keys).enumerate() {
             let visible = match visibility.causal {
                 Some((queries, offset)) => {
@@ -58,7 +58,7 @@ fn softmax_row(row: &mut [f32], visible: usize, scale: f32, mask: Option<&[u8]>)
 /// scale) from that of the weights `p`.
 pub fn softmax_backward_rows(weights: &[f32], grad: &mut [f32], keys: usize, scale: f32) {
     assert_eq!(weights.len(), grad.len());
-    crate::gelu::with_avx2(|| {
+    with_avx2(|| {
         for (p, g) in weights.chunks_exact(keys).zip(grad.chunks_exact_mut(keys)) {
             let dot = dot(p, g);
             for (g, &p) in g.iter_mut().zip(p) {

@@ -2,9 +2,7 @@
 //! class-balanced, with the online pose augmentation of paper §5.1. A batch depends only on
 //! (seed, step), so a resumed run sees exactly the batches it would have seen.
 
-use armo_core::lbs::{
-    deform, pose_and_scale_transforms, pose_transforms, posed_skeleton, random_pose, random_rotations,
-};
+use armo_core::lbs::{deform, pose_and_scale_transforms, pose_transforms, posed_skeleton, random_rotations};
 use armo_core::{LabelledModel, Mesh, Model, Normalization, Quat, Skeleton, Vec3, bounds_of};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Ordering, Quantizer};
@@ -197,26 +195,23 @@ pub fn reshaped_in_model_space(
 ) -> Option<(Mesh, Skeleton)> {
     let rig = model.rig.as_ref()?;
     let joints = rig.skeleton.len();
-    let (mut skeleton, mut positions) = match (reshape.pose, reshape.part_scale > 0.0) {
-        (None, false) => (rig.skeleton.clone(), model.mesh.positions.clone()),
-        (Some(limit), false) => random_pose(rig, &model.mesh.positions, rng, limit),
-        (pose, true) => {
-            let rotations = match pose {
-                Some(limit) => random_rotations(rng, joints, limit),
-                None => vec![Quat::IDENTITY; joints],
-            };
-            let a = reshape.part_scale;
-            let scales: Vec<f32> = (0..joints)
-                .map(|_| {
-                    if rng.random_bool(PART_SCALE_PROBABILITY) { rng.random_range(-a..=a).exp() } else { 1.0 }
-                })
-                .collect();
-            let transforms = pose_and_scale_transforms(&rig.skeleton, &rotations, &scales);
-            (
-                posed_skeleton(&rig.skeleton, &transforms),
-                deform(&model.mesh.positions, &rig.skin, &transforms),
-            )
-        }
+    let (mut skeleton, mut positions) = if reshape.pose.is_none() && reshape.part_scale <= 0.0 {
+        (rig.skeleton.clone(), model.mesh.positions.clone())
+    } else {
+        // The rotations are drawn first, as a pose alone always drew them.
+        let rotations = match reshape.pose {
+            Some(limit) => random_rotations(rng, joints, limit),
+            None => vec![Quat::IDENTITY; joints],
+        };
+        let a = reshape.part_scale;
+        let scales: Vec<f32> = (0..joints)
+            .map(|_| {
+                let resized = a > 0.0 && rng.random_bool(PART_SCALE_PROBABILITY);
+                if resized { rng.random_range(-a..=a).exp() } else { 1.0 }
+            })
+            .collect();
+        let transforms = pose_and_scale_transforms(&rig.skeleton, &rotations, &scales);
+        (posed_skeleton(&rig.skeleton, &transforms), deform(&model.mesh.positions, &rig.skin, &transforms))
     };
     if reshape.axis_shrink > 0.0 {
         let shrink = reshape.axis_shrink.min(0.9);
@@ -264,6 +259,7 @@ fn in_space(skeleton: &Skeleton, space: Normalization) -> Skeleton {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use armo_core::lbs::random_pose;
 
     fn data(axis_shrink: f32, mirror_probability: f64, joint_jitter: f32) -> TrainingSet {
         let config = DataConfig {
@@ -306,10 +302,18 @@ mod tests {
         let draw = |reshape: Reshape, seed: u64| {
             reshaped_in_model_space(&model, reshape, &mut StdRng::seed_from_u64(seed)).unwrap()
         };
-        // Off, it is the posing it always was, draw for draw.
-        let pose = Some(0.3);
-        let posed = posed_in_model_space(&model, pose, &mut StdRng::seed_from_u64(3)).unwrap();
-        assert_eq!(draw(Reshape { pose, ..Reshape::default() }, 3), posed);
+        // Off, it is the posing it always was (armo_core's random pose), draw for draw.
+        let (posed, posed_positions) = random_pose(
+            model.rig.as_ref().unwrap(),
+            &model.mesh.positions,
+            &mut StdRng::seed_from_u64(3),
+            0.3,
+        );
+        let (lo, hi) = bounds_of(&posed_positions).unwrap();
+        let space = Normalization::fit_bounds(lo, hi, 2.0);
+        let (mesh, skeleton) = draw(Reshape { pose: Some(0.3), ..Reshape::default() }, 3);
+        assert_eq!(mesh.positions, space.apply_all(&posed_positions));
+        assert_eq!(skeleton.positions, space.apply_all(&posed.positions));
         let rest = draw(Reshape::default(), 0);
         let lengths = |s: &Skeleton| -> Vec<f32> {
             (1..s.len()).map(|j| s.positions[j].distance(s.positions[s.parents[j].unwrap()])).collect()
