@@ -31,7 +31,7 @@ pub use diffusion::{Denoiser, DiffusionBatch, LatentStats, SamplerOptions, Sched
 pub use direct::DirectRigger;
 pub use optim::{AdamW, AdamWSettings};
 pub use points::PointCloud;
-pub use rigger::{ModelFiles, NetworkTiming, RigOptions, Rigger};
+pub use rigger::{CANDIDATE_TEMPERATURE, ModelFiles, NetworkTiming, RigOptions, Rigger};
 pub use weights::{load_module, load_module_bytes, load_weights, weights_bytes};
 
 /// The token order every ArAE in armo is trained on.

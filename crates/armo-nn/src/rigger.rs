@@ -43,7 +43,14 @@ pub struct RigOptions {
     /// Latents drawn (each decoded into one candidate skeleton).
     pub candidates: usize,
     pub decode: DecodeOptions,
+    /// Sampling temperature of the direct variant's candidates after the first, greedy one
+    /// ([`CANDIDATE_TEMPERATURE`]); the diffusion variant's candidates differ by their latents.
+    pub temperature: f32,
 }
+
+/// The direct variant's default candidate temperature: its samples differ enough for the pick to
+/// matter while staying skeletons of the same shape.
+pub const CANDIDATE_TEMPERATURE: f32 = 0.7;
 
 /// Time spent in each stage of [`Rigger::skeleton_tokens`].
 #[derive(Clone, Copy, Debug, Default)]
@@ -189,8 +196,12 @@ impl Rigger {
                 if k > 1 {
                     // The other candidates are sampled, in one batch (each row draws from its
                     // own generator).
-                    let sampling =
-                        Sampling { temperature: 0.7, top_k: 0, top_p: 0.95, seed: options.sampler.seed };
+                    let sampling = Sampling {
+                        temperature: options.temperature,
+                        top_k: 0,
+                        top_p: 0.95,
+                        seed: options.sampler.seed,
+                    };
                     let decode_options = DecodeOptions { sampling, ..options.decode };
                     out.extend(decode(&direct.arae, latent.repeat_dim(0, k - 1), vocab, &decode_options));
                 }

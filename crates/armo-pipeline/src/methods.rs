@@ -31,6 +31,8 @@ pub struct SkeletonOptions {
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others when one is picked.
     pub consensus: f32,
+    /// Sampling temperature of the candidates after the first (direct models).
+    pub temperature: f32,
     /// DDIM steps.
     pub steps: usize,
     /// Classifier-free guidance scale (1 = none).
@@ -49,6 +51,7 @@ impl Default for SkeletonOptions {
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
+            temperature: armo_nn::CANDIDATE_TEMPERATURE,
             steps: sampler.steps,
             guidance: sampler.guidance,
             min_joints: 1,
@@ -65,14 +68,17 @@ fn learned(options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
 /// need more than [`SkeletonMethod`] (its stage timings).
 pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     // The options that need no model are checked before one is loaded.
-    if !(1..=16).contains(&options.candidates) {
-        bail!("--candidates must be between 1 and 16");
+    if !(1..=64).contains(&options.candidates) {
+        bail!("--candidates must be between 1 and 64");
     }
     if !(0.0..=1.0).contains(&options.joint_cost) {
         bail!("--joint-cost must be between 0 and 1");
     }
     if !(0.0..=10.0).contains(&options.consensus) {
         bail!("--consensus must be between 0 and 10");
+    }
+    if !(options.temperature > 0.0 && options.temperature <= 2.0) {
+        bail!("--temperature must be above 0 and at most 2");
     }
     if !(1..=1000).contains(&options.steps) {
         bail!("--steps must be between 1 and 1000");
@@ -95,6 +101,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.options.candidates = options.candidates;
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;
+    method.options.temperature = options.temperature;
     method.options.sampler =
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };
     method.options.decode.min_joints = options.min_joints;

@@ -96,6 +96,8 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         SkeletonOptions { candidates: 0, ..SkeletonOptions::default() },
         SkeletonOptions { joint_cost: -0.1, ..SkeletonOptions::default() },
         SkeletonOptions { joint_cost: f32::NAN, ..SkeletonOptions::default() },
+        SkeletonOptions { temperature: 0.0, ..SkeletonOptions::default() },
+        SkeletonOptions { temperature: f32::NAN, ..SkeletonOptions::default() },
     ] {
         assert!(skeleton_method("learned", &bad).is_err(), "{bad:?}");
     }

@@ -52,6 +52,7 @@ impl Learned {
             sampler: armo_nn::SamplerOptions::default(),
             candidates: DEFAULT_CANDIDATES,
             decode: armo_nn::DecodeOptions::greedy(rigger.arae_config.max_joints.min(64)),
+            temperature: armo_nn::CANDIDATE_TEMPERATURE,
         };
         Self { rigger, options, point_seed: 0, joint_cost: DEFAULT_JOINT_COST, consensus: DEFAULT_CONSENSUS }
     }

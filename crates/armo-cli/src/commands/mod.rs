@@ -115,6 +115,10 @@ pub struct LearnedArgs {
     /// to them) in the pick: the skeleton the samples agree on wins more often (0: fit alone).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CONSENSUS)]
     consensus: f32,
+    /// Sampling temperature of the candidates after the first, greedy one (direct models such
+    /// as the shipped one): higher gives more varied candidates to pick from.
+    #[arg(long, default_value_t = armo_nn::CANDIDATE_TEMPERATURE)]
+    temperature: f32,
     /// DDIM denoising steps (more: slower, sometimes finer).
     #[arg(long, default_value_t = armo_nn::SamplerOptions::default().steps)]
     steps: usize,
@@ -138,6 +142,7 @@ impl LearnedArgs {
             candidates: self.candidates,
             joint_cost: self.joint_cost,
             consensus: self.consensus,
+            temperature: self.temperature,
             steps: self.steps,
             guidance: self.guidance,
             min_joints: self.min_joints,
