@@ -15,10 +15,13 @@ use armo_tokens::{Strictness, detokenize};
 
 use crate::{RigError, SkeletonMethod};
 
-/// Skeletons sampled per mesh by default; the best fit is kept. Measured with the model shipped
-/// before 2026-12-17: 1 → 8 candidates raise IoU 33.1 → 37.8 and lower CD-J2J 6.87 → 5.34 on 512
-/// held-out generated models (docs/RESULTS.md), for about 0.5 s more per 20k-triangle mesh.
-pub const DEFAULT_CANDIDATES: usize = 8;
+/// Skeletons sampled per mesh by default; the best fit is kept. With the consensus pick more
+/// samples help: on the 768 generated tuning models (seeds 77777777 and 55555555) the model
+/// shipped on 2026-12-20 gains from 8 → 16 candidates on every figure (IoU 53.16 → 54.28, CD-J2J
+/// 4.93 → 4.70), while 24 and 32 measured no better than 16 with the model before it (at
+/// temperature 1; docs/RESULTS.md). The cost is decoding time: about 0.5 s more per 20k-triangle
+/// mesh.
+pub const DEFAULT_CANDIDATES: usize = 16;
 
 /// What each joint adds to a candidate's [`fit_score`] when one is picked: the score alone
 /// favours more bones (they cover more surface), so without a cost the pick has more joints than
@@ -131,6 +134,7 @@ impl Learned {
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, s)| s)
             .ok_or(RigError::Decode)?;
+        pull_inside(&mut best, &local);
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
         Ok((best, LearnedTiming { points, network }))
     }
@@ -184,6 +188,34 @@ fn disagreement(candidates: &[Skeleton], weight: f32) -> Vec<f32> {
     sum.iter().map(|s| s / (n - 1) as f32).collect()
 }
 
+/// Voxels along the longest side of the grid that [`pull_inside`] tests joints against.
+const INSIDE_RESOLUTION: usize = 64;
+
+/// How far (in voxels) a joint may stand from the mesh's solid before [`pull_inside`] moves it:
+/// tips of limbs sit just beyond the surface in many rigs and stay. Chosen on the 768 generated
+/// tuning models (margins 0, 2 and 4 against no pull): 2 is better than no pull on every figure of
+/// both sets (CD-J2J 4.79 → 4.69 and 4.66 → 4.53; docs/RESULTS.md), 0 lowers IoU on one.
+const PULL_MARGIN: f32 = 2.0;
+
+/// Moves every joint that stands more than [`PULL_MARGIN`] voxels outside the mesh's solid
+/// (voxelised at [`INSIDE_RESOLUTION`]) to the centre of the nearest solid voxel: no joint of a
+/// rig belongs in empty space, yet a decoded one sometimes lands there (the shipped dino example
+/// had one in front of its feet).
+fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
+    let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
+    let solid: Vec<Vec3> =
+        (0..grid.cells.len()).filter(|&i| grid.is_solid(i)).map(|i| grid.center(grid.coords(i))).collect();
+    for p in skeleton.positions.iter_mut() {
+        if grid.is_solid(grid.index(grid.voxel_of(*p))) {
+            continue;
+        }
+        let nearest = solid.iter().min_by(|a, b| a.distance_squared(*p).total_cmp(&b.distance_squared(*p)));
+        if let Some(&nearest) = nearest.filter(|n| n.distance(*p) > PULL_MARGIN * grid.voxel) {
+            *p = nearest;
+        }
+    }
+}
+
 /// How badly a skeleton (model space) fits a shape, without ground truth; lower is better. The
 /// mean distance from the surface to the nearest bone (a skeleton that reaches every limb leaves
 /// no surface far from a bone), plus how far joints stand outside the surface (a joint is outside
@@ -230,6 +262,24 @@ mod tests {
             positions: (0..3).map(|i| Vec3::new(offset, 0.3 * i as f32, 0.0)).collect(),
             parents: vec![None, Some(0), Some(1)],
         }
+    }
+
+    #[test]
+    fn a_joint_in_empty_space_is_pulled_into_the_mesh_and_the_others_stay() {
+        // A tube of radius 0.1 along +Y from 0 to 1.
+        let mesh = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
+        let inside = Vec3::new(0.0, 0.5, 0.0);
+        let beyond_the_surface = Vec3::new(0.105, 0.3, 0.0);
+        let far_outside = Vec3::new(0.6, 0.7, 0.0);
+        let mut skeleton = Skeleton {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            positions: vec![inside, beyond_the_surface, far_outside],
+            parents: vec![None, Some(0), Some(1)],
+        };
+        pull_inside(&mut skeleton, &mesh);
+        assert_eq!(skeleton.positions[..2], [inside, beyond_the_surface]);
+        let pulled = skeleton.positions[2];
+        assert!(pulled.x.hypot(pulled.z) < 0.13 && (pulled.y - 0.7).abs() < 0.03, "{pulled}");
     }
 
     #[test]
