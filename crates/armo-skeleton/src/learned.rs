@@ -16,11 +16,11 @@ use armo_tokens::{Strictness, detokenize};
 use crate::{RigError, SkeletonMethod};
 
 /// Skeletons sampled per mesh by default; the best fit is kept. With the consensus pick more
-/// samples help: on the 768 generated tuning models (seeds 77777777 and 55555555) the model
-/// shipped on 2026-12-20 gains from 8 → 16 candidates on every figure (IoU 53.16 → 54.28, CD-J2J
-/// 4.93 → 4.70), while 24 and 32 measured no better than 16 with the model before it (at
-/// temperature 1; docs/RESULTS.md). The cost is decoding time: about 0.5 s more per 20k-triangle
-/// mesh.
+/// samples help: on both generated tuning sets (256 models of seed 77777777, 512 of 55555555) the
+/// model shipped on 2026-12-20 gains from 8 → 16 candidates on every figure (IoU 51.13 → 52.11 and
+/// 54.17 → 55.36, CD-J2J 5.02 → 4.79 and 4.89 → 4.66, before the pull into the mesh), while 24 and
+/// 32 measured no better than 16 with the model before it (at temperature 1; docs/RESULTS.md).
+/// The cost is decoding time: about 0.2 s more than 8 per 20k-triangle mesh.
 pub const DEFAULT_CANDIDATES: usize = 16;
 
 /// What each joint adds to a candidate's [`fit_score`] when one is picked: the score alone
@@ -192,15 +192,16 @@ fn disagreement(candidates: &[Skeleton], weight: f32) -> Vec<f32> {
 const INSIDE_RESOLUTION: usize = 64;
 
 /// How far (in voxels) a joint may stand from the mesh's solid before [`pull_inside`] moves it:
-/// tips of limbs sit just beyond the surface in many rigs and stay. Chosen on the 768 generated
-/// tuning models (margins 0, 2 and 4 against no pull): 2 is better than no pull on every figure of
-/// both sets (CD-J2J 4.79 → 4.69 and 4.66 → 4.53; docs/RESULTS.md), 0 lowers IoU on one.
+/// tips of limbs sit just beyond the surface in many rigs and stay. Chosen on the two generated
+/// tuning sets (margins 0, 2 and 4 against no pull): 2 is the one better than no pull on every
+/// figure of both (CD-J2J 4.79 → 4.69 and 4.66 → 4.53; docs/RESULTS.md); 0 has the shortest
+/// distances but lowers IoU, precision and recall on the 256 set.
 const PULL_MARGIN: f32 = 2.0;
 
-/// Moves every joint that stands more than [`PULL_MARGIN`] voxels outside the mesh's solid
-/// (voxelised at [`INSIDE_RESOLUTION`]) to the centre of the nearest solid voxel: no joint of a
-/// rig belongs in empty space, yet a decoded one sometimes lands there (the shipped dino example
-/// had one in front of its feet).
+/// Moves every joint in an empty voxel of the mesh's solid (voxelised at [`INSIDE_RESOLUTION`])
+/// that is more than [`PULL_MARGIN`] voxels from the nearest solid voxel's centre onto that
+/// centre, often a surface voxel: no joint of a rig belongs in empty space, yet a decoded one
+/// sometimes lands there (the shipped dino example had one in front of its feet).
 fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
     let solid: Vec<Vec3> =
@@ -269,17 +270,22 @@ mod tests {
         // A tube of radius 0.1 along +Y from 0 to 1.
         let mesh = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
         let inside = Vec3::new(0.0, 0.5, 0.0);
-        let beyond_the_surface = Vec3::new(0.105, 0.3, 0.0);
+        let on_the_surface = Vec3::new(0.105, 0.3, 0.0);
+        // Voxels are 1/64 here: about 1.5 voxels from the nearest solid voxel's centre (within the
+        // margin), then about 3 (beyond it).
+        let just_beyond = Vec3::new(0.125, 0.4, 0.0);
+        let beyond_the_margin = Vec3::new(0.15, 0.6, 0.0);
         let far_outside = Vec3::new(0.6, 0.7, 0.0);
         let mut skeleton = Skeleton {
-            names: vec!["a".into(), "b".into(), "c".into()],
-            positions: vec![inside, beyond_the_surface, far_outside],
-            parents: vec![None, Some(0), Some(1)],
+            names: (0..5).map(|j| j.to_string()).collect(),
+            positions: vec![inside, on_the_surface, just_beyond, beyond_the_margin, far_outside],
+            parents: vec![None, Some(0), Some(1), Some(2), Some(3)],
         };
         pull_inside(&mut skeleton, &mesh);
-        assert_eq!(skeleton.positions[..2], [inside, beyond_the_surface]);
-        let pulled = skeleton.positions[2];
-        assert!(pulled.x.hypot(pulled.z) < 0.13 && (pulled.y - 0.7).abs() < 0.03, "{pulled}");
+        assert_eq!(skeleton.positions[..3], [inside, on_the_surface, just_beyond]);
+        for (pulled, y) in [(skeleton.positions[3], 0.6), (skeleton.positions[4], 0.7)] {
+            assert!(pulled.x.hypot(pulled.z) < 0.115 && (pulled.y - y).abs() < 0.03, "{pulled}");
+        }
     }
 
     #[test]

@@ -99,12 +99,13 @@ pub struct LearnedArgs {
     /// inside armo.
     #[arg(long)]
     model: Option<std::path::PathBuf>,
-    /// Seed of the surface points and the diffusion noise: the same seed gives the same rig.
+    /// Seed of the surface points, the diffusion noise and the sampled candidates: the same seed
+    /// gives the same rig.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Skeletons decoded per mesh (the first greedily, the others sampled); the one that fits
     /// the mesh best (surface covered by bones, no joint outside) and agrees most with the others
-    /// is kept. 1 is fastest.
+    /// is kept. 1 is fastest; at most 64.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CANDIDATES)]
     candidates: usize,
     /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover
@@ -116,7 +117,7 @@ pub struct LearnedArgs {
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CONSENSUS)]
     consensus: f32,
     /// Sampling temperature of the candidates after the first, greedy one (direct models such
-    /// as the shipped one): higher gives more varied candidates to pick from.
+    /// as the shipped one; above 0, at most 2): higher gives more varied candidates.
     #[arg(long, default_value_t = armo_nn::CANDIDATE_TEMPERATURE)]
     temperature: f32,
     /// DDIM denoising steps (more: slower, sometimes finer).

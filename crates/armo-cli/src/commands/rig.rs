@@ -12,14 +12,15 @@ use rayon::prelude::*;
 /// The skeleton comes from the learned rigger and the model shipped inside armo (1,024 surface
 /// points → a point encoder → autoregressive decoding under the token grammar, paper §4.2; the
 /// shipped model is the direct variant, and --model takes a latent-diffusion one too); 16
-/// skeletons are decoded and the one that fits the mesh best and agrees most with the others is
-/// kept, any joint of it left in empty space moved into the mesh. --method geometric uses the
+/// skeletons (--candidates) are decoded and the one that fits the mesh best and agrees most with
+/// the others is kept, any joint of it standing in empty space (more than two voxels of a 64-voxel
+/// grid off the mesh) moved onto the mesh. --method geometric uses the
 /// geometric baseline instead. The same input and --seed always give the same rig.
 ///
 /// Examples:
 ///   armo rig dino.obj -o dino_rigged.glb
 ///   armo rig meshes/ -o rigged/            (every mesh in the folder)
-///   armo rig dino.obj --candidates 4 -o dino_quick.glb     (best of 4: faster, a little worse)
+///   armo rig dino.obj --candidates 8 -o dino_quick.glb     (best of 8: faster, a little worse)
 ///   armo rig dino.obj --candidates 1 -o dino_fast.glb      (greedy only: fastest)
 ///   armo rig dino.obj --max-joints 12 -o dino_simple.glb
 ///   armo rig dino.obj --method geometric --skinning nearest-bone -o dino_rigid.glb
