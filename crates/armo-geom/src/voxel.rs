@@ -93,6 +93,36 @@ impl VoxelGrid {
         self.cells[index] != Cell::Outside
     }
 
+    /// Per voxel, whether it is empty space joined to the grid's border through empty voxels
+    /// (face to face): outside the shape, unlike an empty pocket the voting left inside it.
+    pub fn open_space(&self) -> Vec<bool> {
+        let mut open = vec![false; self.cells.len()];
+        // The border layer is never solid (the padding), so its corner reaches all of it.
+        let mut stack = vec![0usize];
+        open[0] = !self.is_solid(0);
+        while let Some(i) = stack.pop() {
+            let c = self.coords(i);
+            for axis in 0..3 {
+                for up in [false, true] {
+                    let mut n = c;
+                    if up && n[axis] + 1 < self.dims[axis] {
+                        n[axis] += 1;
+                    } else if !up && n[axis] > 0 {
+                        n[axis] -= 1;
+                    } else {
+                        continue;
+                    }
+                    let j = self.index(n);
+                    if !open[j] && !self.is_solid(j) {
+                        open[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        open
+    }
+
     pub fn solid_count(&self) -> usize {
         self.cells.iter().filter(|c| **c != Cell::Outside).count()
     }
@@ -238,6 +268,19 @@ mod tests {
         let grid = VoxelGrid::solid(&two, 12);
         let overlap = grid.index(grid.voxel_of(Vec3::splat(0.75)));
         assert_eq!(grid.cells[overlap], Cell::Interior, "parity would empty the overlap");
+    }
+
+    #[test]
+    fn open_space_is_the_outside_and_not_a_sealed_pocket() {
+        let grid = VoxelGrid::solid(&cube(Vec3::ZERO, Vec3::ONE), 10);
+        let open = grid.open_space();
+        assert!(open[0] && !open[grid.index(grid.voxel_of(Vec3::splat(0.5)))]);
+        assert_eq!(open.iter().filter(|&&o| o).count(), grid.cells.len() - grid.solid_count());
+        // An empty voxel sealed inside the solid is not open space.
+        let mut sealed = grid.clone();
+        let middle = sealed.index(sealed.voxel_of(Vec3::splat(0.5)));
+        sealed.cells[middle] = Cell::Outside;
+        assert!(!sealed.open_space()[middle]);
     }
 
     #[test]
