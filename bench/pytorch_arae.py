@@ -123,6 +123,22 @@ class ArAE(nn.Module):
         return self.head(self.norm_out(h[:, -1]))
 
 
+
+def timed_steps(model, opt, loss_fn, steps):
+    """Seconds of each of `steps` training steps (loss, backward, clip to global norm 1, AdamW),
+    after 2 untimed warm-up steps, as armo's benches time them; the last loss too."""
+    times = []
+    for i in range(steps + 2):
+        start = time.perf_counter()
+        loss = loss_fn()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        opt.step()
+        if i >= 2:
+            times.append(time.perf_counter() - start)
+    return times, loss
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default="configs/arae-small.json")
@@ -143,18 +159,12 @@ def main():
     inputs = torch.randint(0, c["bins"], (b, t))
     targets = torch.randint(0, c["bins"], (b, t))
     opt = torch.optim.AdamW(model.parameters(), lr=1e-4, betas=(0.9, 0.99), eps=1e-8, weight_decay=0.01)
-    times = []
-    for i in range(a.steps + 2):
-        start = time.perf_counter()
-        latent = model.encode(features, keep)
-        logits = model.logits(latent, inputs)
-        loss = F.cross_entropy(logits.reshape(b * t, -1), targets.reshape(-1))
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-        opt.step()
-        if i >= 2:
-            times.append(time.perf_counter() - start)
+
+    def loss_fn():
+        logits = model.logits(model.encode(features, keep), inputs)
+        return F.cross_entropy(logits.reshape(b * t, -1), targets.reshape(-1))
+
+    times, _ = timed_steps(model, opt, loss_fn, a.steps)
     step = statistics.median(times)
     per_token = []
     with torch.inference_mode():

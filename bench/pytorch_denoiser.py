@@ -24,15 +24,15 @@ import argparse
 import json
 import math
 import os
-import time
 
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
 # The same pre-LayerNorm self-attention and cross-attention blocks as armo's nn.rs (exact GELU,
-# LayerNorm eps 1e-5, biases on every Linear), shared with the ArAE reference.
-from pytorch_arae import Block, CrossBlock
+# LayerNorm eps 1e-5, biases on every Linear) and the same timed training step, shared with the ArAE
+# reference.
+from pytorch_arae import Block, CrossBlock, timed_steps
 
 
 def point_features(b, n, bands):
@@ -157,17 +157,13 @@ def main():
     rest = [p for p in model.parameters() if p.dim() < 2]
     groups = [{"params": decay, "weight_decay": 0.01}, {"params": rest, "weight_decay": 0.0}]
     opt = torch.optim.AdamW(groups, lr=1e-4, betas=(0.9, 0.99), eps=1e-8)
-    step_times = []
-    for i in range(max(a.steps, 1) + 2):
-        start = time.perf_counter()
+
+    def loss_fn():
         loss = model.loss(points, x0, eps, times, dropped, alpha_bar)
-        loss.item()
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-        opt.step()
-        if i >= 2:
-            step_times.append(time.perf_counter() - start)
+        loss.item()  # armo reads its loss back inside the step
+        return loss
+
+    step_times, loss = timed_steps(model, opt, loss_fn, max(a.steps, 1))
     step = sorted(step_times)[len(step_times) // 2]  # armo's median: the upper one of an even count
     print(
         f"PyTorch {torch.__version__} denoiser training ({a.config}, {params} parameters, batch {b}, "

@@ -102,21 +102,16 @@ impl VoxelGrid {
         open[0] = !self.is_solid(0);
         while let Some(i) = stack.pop() {
             let c = self.coords(i);
-            for axis in 0..3 {
-                for up in [false, true] {
-                    let mut n = c;
-                    if up && n[axis] + 1 < self.dims[axis] {
-                        n[axis] += 1;
-                    } else if !up && n[axis] > 0 {
-                        n[axis] -= 1;
-                    } else {
-                        continue;
-                    }
-                    let j = self.index(n);
-                    if !open[j] && !self.is_solid(j) {
-                        open[j] = true;
-                        stack.push(j);
-                    }
+            for (axis, step) in [0, 1, 2].into_iter().flat_map(|a| [(a, -1), (a, 1)]) {
+                let Some(moved) = c[axis].checked_add_signed(step).filter(|&v| v < self.dims[axis]) else {
+                    continue;
+                };
+                let mut n = c;
+                n[axis] = moved;
+                let j = self.index(n);
+                if !open[j] && !self.is_solid(j) {
+                    open[j] = true;
+                    stack.push(j);
                 }
             }
         }

@@ -200,17 +200,20 @@ const PULL_MARGIN: f32 = 2.0;
 
 /// Moves every joint in open space around the mesh's solid (voxelised at [`INSIDE_RESOLUTION`];
 /// an empty pocket left inside an open mesh is not open space) that is more than [`PULL_MARGIN`]
-/// voxels from the nearest solid voxel's centre onto that centre, often a surface voxel: no joint of a rig belongs in empty space, yet a decoded one
-/// sometimes lands there (the shipped dino example had one in front of its feet).
+/// voxels from the nearest solid voxel's centre onto that centre, often a surface voxel: no joint
+/// of a rig belongs in empty space, yet a decoded one sometimes lands there (the shipped dino
+/// example had one in front of its feet).
 fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
     let open = grid.open_space();
+    let strays: Vec<&mut Vec3> =
+        skeleton.positions.iter_mut().filter(|p| open[grid.index(grid.voxel_of(**p))]).collect();
+    if strays.is_empty() {
+        return;
+    }
     let solid: Vec<Vec3> =
         (0..grid.cells.len()).filter(|&i| grid.is_solid(i)).map(|i| grid.center(grid.coords(i))).collect();
-    for p in skeleton.positions.iter_mut() {
-        if !open[grid.index(grid.voxel_of(*p))] {
-            continue;
-        }
+    for p in strays {
         let nearest = solid.iter().min_by(|a, b| a.distance_squared(*p).total_cmp(&b.distance_squared(*p)));
         if let Some(&nearest) = nearest.filter(|n| n.distance(*p) > PULL_MARGIN * grid.voxel) {
             *p = nearest;
