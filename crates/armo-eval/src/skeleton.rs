@@ -25,6 +25,10 @@ pub struct SkeletonMetrics {
     pub cd_j2j: f64,
     pub cd_j2b: f64,
     pub cd_b2b: f64,
+    /// Joints of the prediction and of the ground truth after merging: matching pairs at most
+    /// min(|P|, |G|) joints, so recall cannot pass |P| / |G| nor precision |G| / |P|.
+    pub joints: f64,
+    pub gt_joints: f64,
 }
 
 /// Joints and bones after merging: what the metrics work on.
@@ -209,6 +213,8 @@ pub fn skeleton_metrics(pred: &Skeleton, gt: &Skeleton, gt_mesh: &Mesh) -> Skele
         cd_j2j: chamfer(&p.joints, &g.joints),
         cd_j2b: 0.5 * (mean_nearest(&p.joints, &sg) + mean_nearest(&g.joints, &sp)),
         cd_b2b: chamfer(&sp, &sg),
+        joints: p.joints.len() as f64,
+        gt_joints: g.joints.len() as f64,
     }
 }
 

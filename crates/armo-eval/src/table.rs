@@ -55,6 +55,8 @@ fn skeleton_fields(m: &SkeletonMetrics) -> Vec<f64> {
         m.cd_j2j,
         m.cd_j2b,
         m.cd_b2b,
+        m.joints,
+        m.gt_joints,
     ]
 }
 
@@ -79,7 +81,7 @@ impl Table {
     /// plus the fixed-tolerance columns.
     pub fn skeleton_markdown(&self) -> String {
         let mut s = String::from(
-            "| category | ok / all | failed | IoU | Prec. | Rec. | CD-J2J | CD-J2B | CD-B2B | IoU@0.05 | Prec.@0.05 | Rec.@0.05 |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "| category | ok / all | failed | IoU | Prec. | Rec. | CD-J2J | CD-J2B | CD-B2B | IoU@0.05 | Prec.@0.05 | Rec.@0.05 | joints | GT joints |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for sum in self.summaries() {
             let _ = write!(
@@ -96,8 +98,9 @@ impl Table {
                     for i in [0, 1, 2, 6, 7, 8, 3, 4, 5] {
                         let _ = write!(s, " {:.2} |", 100.0 * f[i]);
                     }
+                    let _ = write!(s, " {:.1} | {:.1} |", m.joints, m.gt_joints);
                 }
-                None => s.push_str(" – | – | – | – | – | – | – | – | – |"),
+                None => s.push_str(" – | – | – | – | – | – | – | – | – | – | – |"),
             }
             s.push('\n');
         }
@@ -148,6 +151,8 @@ fn aggregate(category: &str, rows: &[&Row]) -> CategoryMetrics {
             cd_j2j: m[6],
             cd_j2b: m[7],
             cd_b2b: m[8],
+            joints: m[9],
+            gt_joints: m[10],
         }),
         skin: mean(&skins, skin_fields, |m| SkinMetrics {
             l1: m[0],

@@ -122,7 +122,7 @@ impl Learned {
                 // a flat mesh, where no joint of a rig belongs: it is moved into the box.
                 let mut s = d.skeleton;
                 s.positions.iter_mut().for_each(|p| *p = p.clamp(lo, hi));
-                s
+                without_zero_length_bones(s)
             })
             .filter(|s| !s.is_empty() && s.validate().is_ok())
             .collect();
@@ -188,6 +188,15 @@ fn disagreement(candidates: &[Skeleton], weight: f32) -> Vec<f32> {
     sum.iter().map(|s| s / (n - 1) as f32).collect()
 }
 
+/// `skeleton` with each joint that sits on its parent (decoded onto the same quantised position,
+/// or clamped onto the same point of the box) merged into it: a zero-length bone has no direction.
+fn without_zero_length_bones(skeleton: Skeleton) -> Skeleton {
+    let keep: Vec<bool> = (0..skeleton.len())
+        .map(|j| skeleton.parents[j].is_none_or(|p| skeleton.positions[p] != skeleton.positions[j]))
+        .collect();
+    if keep.contains(&false) { skeleton.retain(&keep).0 } else { skeleton }
+}
+
 /// Voxels along the longest side of the grid that [`pull_inside`] tests joints against.
 const INSIDE_RESOLUTION: usize = 64;
 
@@ -200,23 +209,42 @@ const PULL_MARGIN: f32 = 2.0;
 
 /// Moves every joint in open space around the mesh's solid (voxelised at [`INSIDE_RESOLUTION`];
 /// an empty pocket left inside an open mesh is not open space) that is more than [`PULL_MARGIN`]
-/// voxels from the nearest solid voxel's centre onto that centre, often a surface voxel: no joint
+/// voxels from the nearest solid voxel's centre onto that centre (or the nearest solid voxel that
+/// holds no joint yet, when that one does), often a surface voxel: no joint
 /// of a rig belongs in empty space, yet a decoded one sometimes lands there (the shipped dino
 /// example had one in front of its feet).
 fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
     let open = grid.open_space();
-    let strays: Vec<&mut Vec3> =
-        skeleton.positions.iter_mut().filter(|p| open[grid.index(grid.voxel_of(**p))]).collect();
+    let voxel = |p: Vec3| grid.index(grid.voxel_of(p));
+    let strays: Vec<usize> = (0..skeleton.len()).filter(|&j| open[voxel(skeleton.positions[j])]).collect();
     if strays.is_empty() {
         return;
     }
-    let solid: Vec<Vec3> =
-        (0..grid.cells.len()).filter(|&i| grid.is_solid(i)).map(|i| grid.center(grid.coords(i))).collect();
-    for p in strays {
-        let nearest = solid.iter().min_by(|a, b| a.distance_squared(*p).total_cmp(&b.distance_squared(*p)));
-        if let Some(&nearest) = nearest.filter(|n| n.distance(*p) > PULL_MARGIN * grid.voxel) {
-            *p = nearest;
+    let solid: Vec<(usize, Vec3)> = (0..grid.cells.len())
+        .filter(|&i| grid.is_solid(i))
+        .map(|i| (i, grid.center(grid.coords(i))))
+        .collect();
+    let nearest = |p: Vec3, free: &dyn Fn(usize) -> bool| {
+        solid
+            .iter()
+            .filter(|(i, _)| free(*i))
+            .min_by(|a, b| a.1.distance_squared(p).total_cmp(&b.1.distance_squared(p)))
+    };
+    // A pulled joint goes to the nearest solid voxel that holds no joint yet: two strays pulled
+    // onto one voxel centre would make a zero-length bone, which has no direction.
+    let mut taken = vec![false; grid.cells.len()];
+    for &p in &skeleton.positions {
+        taken[voxel(p)] = true;
+    }
+    for j in strays {
+        let p = skeleton.positions[j];
+        if nearest(p, &|_| true).is_none_or(|(_, c)| c.distance(p) <= PULL_MARGIN * grid.voxel) {
+            continue;
+        }
+        if let Some(&(i, c)) = nearest(p, &|i| !taken[i]) {
+            skeleton.positions[j] = c;
+            taken[i] = true;
         }
     }
 }
@@ -290,6 +318,35 @@ mod tests {
         for (pulled, y) in [(skeleton.positions[3], 0.6), (skeleton.positions[4], 0.7)] {
             assert!(pulled.x.hypot(pulled.z) < 0.115 && (pulled.y - y).abs() < 0.03, "{pulled}");
         }
+    }
+
+    #[test]
+    fn joints_pulled_from_one_spot_do_not_meet() {
+        let mesh = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
+        let outside = Vec3::new(0.6, 0.5, 0.0);
+        let mut skeleton = Skeleton {
+            names: (0..4).map(|j| j.to_string()).collect(),
+            positions: vec![Vec3::new(0.0, 0.2, 0.0), outside, outside + Vec3::new(0.0, 0.001, 0.0), outside],
+            parents: vec![None, Some(0), Some(1), Some(2)],
+        };
+        pull_inside(&mut skeleton, &mesh);
+        let p = &skeleton.positions;
+        for j in 1..4 {
+            assert!(p[j].x.hypot(p[j].z) < 0.115 && (p[j].y - 0.5).abs() < 0.05, "{}", p[j]);
+            for k in 0..j {
+                assert!(p[j].distance(p[k]) > 0.01, "joints {k} and {j} meet at {}", p[j]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_joint_on_its_parent_is_merged_into_it() {
+        let mut s = chain(0.0);
+        s.positions[1] = s.positions[0];
+        let merged = without_zero_length_bones(s);
+        assert_eq!(merged.names, ["a", "c"]);
+        assert_eq!(merged.parents, [None, Some(0)]);
+        assert_eq!(without_zero_length_bones(chain(0.0)), chain(0.0));
     }
 
     #[test]
