@@ -1,6 +1,6 @@
 //! armo-eval owns how armo measures rigs, exactly as docs/protocol §2–3 fix it so numbers compare with
 //! RigNet, MagicArticulate, UniRig and ARMO: [`skeleton_metrics`] (IoU, precision, recall with
-//! RigNet's ray-cast tolerance and the fixed 0.05 variant; CD-J2J/J2B/B2B), [`skin_metrics`]
+//! RigNet's ray-cast tolerance and the fixed 0.05 variant; CD-J2J/J2B/B2B; the joint counts of both sides), [`skin_metrics`]
 //! (L1, influence precision/recall, LBS deformation error) and [`Table`], which averages them per
 //! category with failures counted apart.
 

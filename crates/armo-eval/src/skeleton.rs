@@ -13,7 +13,7 @@ pub const FIXED_TOLERANCE: f32 = 0.05;
 const RAYS_PER_BONE: usize = 14;
 
 /// Skeleton metrics of one model, as fractions and evaluation-space distances (tables print
-/// them ×100 as %).
+/// them ×100 as %), plus the two joint counts (printed as they are).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct SkeletonMetrics {
     pub iou: f64,
@@ -25,9 +25,10 @@ pub struct SkeletonMetrics {
     pub cd_j2j: f64,
     pub cd_j2b: f64,
     pub cd_b2b: f64,
-    /// Joints of the prediction and of the ground truth after merging: matching pairs at most
-    /// min(|P|, |G|) joints, so recall cannot pass |P| / |G| nor precision |G| / |P|.
+    /// Joints of the prediction after merging. The matching pairs up at most min(|P|, |G|)
+    /// joints, so recall cannot pass |P| / |G|, nor precision |G| / |P|.
     pub joints: f64,
+    /// Joints of the ground truth after merging.
     pub gt_joints: f64,
 }
 

@@ -78,7 +78,7 @@ impl Table {
     }
 
     /// The paper's Table 1 layout (IoU, Prec., Rec., CD-J2J, CD-J2B, CD-B2B in %), as Markdown,
-    /// plus the fixed-tolerance columns.
+    /// plus the fixed-tolerance columns and the mean joint counts of prediction and ground truth.
     pub fn skeleton_markdown(&self) -> String {
         let mut s = String::from(
             "| category | ok / all | failed | IoU | Prec. | Rec. | CD-J2J | CD-J2B | CD-B2B | IoU@0.05 | Prec.@0.05 | Rec.@0.05 | joints | GT joints |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -161,5 +161,33 @@ fn aggregate(category: &str, rows: &[&Row]) -> CategoryMetrics {
             deformation: m[3],
             unweighted: m[4],
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(category: &str, skeleton: Option<SkeletonMetrics>) -> Row {
+        let error = skeleton.is_none().then(|| "no output".to_string());
+        Row { id: category.into(), category: category.into(), skeleton, skin: None, error }
+    }
+
+    #[test]
+    fn every_markdown_row_has_the_header_columns_and_counts_are_means() {
+        let metrics = |joints| SkeletonMetrics { joints, gt_joints: 10.0, ..SkeletonMetrics::default() };
+        let table = Table {
+            rows: vec![row("bird", Some(metrics(8.0))), row("bird", Some(metrics(12.0))), row("plant", None)],
+        };
+        let markdown = table.skeleton_markdown();
+        let lines: Vec<&str> = markdown.lines().collect();
+        let columns = |line: &str| line.matches('|').count();
+        assert!(lines.iter().all(|l| columns(l) == columns(lines[0])), "{markdown}");
+        let bird = table.summaries().into_iter().find(|s| s.category == "bird").unwrap().skeleton.unwrap();
+        assert_eq!((bird.joints, bird.gt_joints), (10.0, 10.0));
+        assert!(
+            lines.iter().any(|l| l.starts_with("| bird |") && l.ends_with("| 10.0 | 10.0 |")),
+            "{markdown}"
+        );
     }
 }

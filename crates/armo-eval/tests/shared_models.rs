@@ -14,6 +14,11 @@ fn ground_truth_against_itself_is_perfect() {
         let rig = model.rig.as_ref().unwrap();
         let m = skeleton_metrics(&rig.skeleton, &rig.skeleton, &model.mesh);
         assert_eq!((m.iou, m.precision, m.recall), (1.0, 1.0, 1.0), "{}: {m:?}", e.id);
+        assert!(
+            m.joints == m.gt_joints && m.joints >= 1.0 && m.joints <= rig.skeleton.len() as f64,
+            "{}: {m:?}",
+            e.id
+        );
         assert!(m.cd_j2j.max(m.cd_j2b).max(m.cd_b2b) < 1e-7, "{}: {m:?}", e.id);
         let s = skin_metrics(&rig.skin, &rig.skin, &rig.skeleton, &model.mesh);
         assert!(s.l1 < 1e-9 && s.deformation < 1e-9, "{}: {s:?}", e.id);

@@ -122,9 +122,10 @@ impl Learned {
                 // a flat mesh, where no joint of a rig belongs: it is moved into the box.
                 let mut s = d.skeleton;
                 s.positions.iter_mut().for_each(|p| *p = p.clamp(lo, hi));
-                without_zero_length_bones(s)
+                s
             })
             .filter(|s| !s.is_empty() && s.validate().is_ok())
+            .map(without_zero_length_bones)
             .collect();
         let disagreement = disagreement(&candidates, self.consensus);
         let mut best = candidates
@@ -188,13 +189,22 @@ fn disagreement(candidates: &[Skeleton], weight: f32) -> Vec<f32> {
     sum.iter().map(|s| s / (n - 1) as f32).collect()
 }
 
-/// `skeleton` with each joint that sits on its parent (decoded onto the same quantised position,
-/// or clamped onto the same point of the box) merged into it: a zero-length bone has no direction.
+/// A valid `skeleton` with each joint that sits on its parent (clamped into the mesh's box onto
+/// the parent's position; detokenising already drops repeated positions) merged into it, and the
+/// joints renumbered: a zero-length bone has no direction.
 fn without_zero_length_bones(skeleton: Skeleton) -> Skeleton {
-    let keep: Vec<bool> = (0..skeleton.len())
-        .map(|j| skeleton.parents[j].is_none_or(|p| skeleton.positions[p] != skeleton.positions[j]))
+    let keep: Vec<bool> = skeleton
+        .parents
+        .iter()
+        .zip(&skeleton.positions)
+        .map(|(parent, &p)| parent.is_none_or(|q| skeleton.positions[q] != p))
         .collect();
-    if keep.contains(&false) { skeleton.retain(&keep).0 } else { skeleton }
+    if !keep.contains(&false) {
+        return skeleton;
+    }
+    let (mut merged, _) = skeleton.retain(&keep);
+    merged.names = (0..merged.len()).map(|i| format!("joint{i}")).collect();
+    merged
 }
 
 /// Voxels along the longest side of the grid that [`pull_inside`] tests joints against.
@@ -209,10 +219,10 @@ const PULL_MARGIN: f32 = 2.0;
 
 /// Moves every joint in open space around the mesh's solid (voxelised at [`INSIDE_RESOLUTION`];
 /// an empty pocket left inside an open mesh is not open space) that is more than [`PULL_MARGIN`]
-/// voxels from the nearest solid voxel's centre onto that centre (or the nearest solid voxel that
-/// holds no joint yet, when that one does), often a surface voxel: no joint
-/// of a rig belongs in empty space, yet a decoded one sometimes lands there (the shipped dino
-/// example had one in front of its feet).
+/// voxels from the nearest solid voxel's centre onto the nearest solid voxel centre that holds no
+/// joint yet (that one, unless taken; often a surface voxel), or leaves it where no solid voxel is
+/// free: no joint of a rig belongs in empty space, yet a decoded one sometimes lands there (the
+/// shipped dino example had one in front of its feet).
 fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
     let open = grid.open_space();
@@ -225,28 +235,31 @@ fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
         .filter(|&i| grid.is_solid(i))
         .map(|i| (i, grid.center(grid.coords(i))))
         .collect();
-    let nearest = |p: Vec3, free: &dyn Fn(usize) -> bool| {
-        solid
-            .iter()
-            .filter(|(i, _)| free(*i))
-            .min_by(|a, b| a.1.distance_squared(p).total_cmp(&b.1.distance_squared(p)))
-    };
-    // A pulled joint goes to the nearest solid voxel that holds no joint yet: two strays pulled
-    // onto one voxel centre would make a zero-length bone, which has no direction.
+    // A pulled joint goes to the nearest solid voxel that holds no joint yet, pulled or not: two
+    // strays pulled onto one voxel centre would make a zero-length bone, which has no direction,
+    // and one beside another joint would be merged with it by the evaluation protocol.
     let mut taken = vec![false; grid.cells.len()];
     for &p in &skeleton.positions {
         taken[voxel(p)] = true;
     }
     for j in strays {
         let p = skeleton.positions[j];
-        if nearest(p, &|_| true).is_none_or(|(_, c)| c.distance(p) <= PULL_MARGIN * grid.voxel) {
+        if nearest_voxel(&solid, p, |_| true).is_none_or(|(_, c)| c.distance(p) <= PULL_MARGIN * grid.voxel) {
             continue;
         }
-        if let Some(&(i, c)) = nearest(p, &|i| !taken[i]) {
+        if let Some(&(i, c)) = nearest_voxel(&solid, p, |i| !taken[i]) {
             skeleton.positions[j] = c;
             taken[i] = true;
         }
     }
+}
+
+/// The voxel of `voxels` (index, centre) nearest `p` among those `free` accepts.
+fn nearest_voxel(voxels: &[(usize, Vec3)], p: Vec3, free: impl Fn(usize) -> bool) -> Option<&(usize, Vec3)> {
+    voxels
+        .iter()
+        .filter(|(i, _)| free(*i))
+        .min_by(|a, b| a.1.distance_squared(p).total_cmp(&b.1.distance_squared(p)))
 }
 
 /// How badly a skeleton (model space) fits a shape, without ground truth; lower is better. The
@@ -344,7 +357,8 @@ mod tests {
         let mut s = chain(0.0);
         s.positions[1] = s.positions[0];
         let merged = without_zero_length_bones(s);
-        assert_eq!(merged.names, ["a", "c"]);
+        assert_eq!(merged.names, ["joint0", "joint1"]);
+        assert_eq!(merged.positions, [chain(0.0).positions[0], chain(0.0).positions[2]]);
         assert_eq!(merged.parents, [None, Some(0)]);
         assert_eq!(without_zero_length_bones(chain(0.0)), chain(0.0));
     }

@@ -10,7 +10,8 @@ use armo_train::{TrainingSet, ValidationSet, held_out_real, load_run, validate};
 /// Measure rigs with the papers' metrics (RigNet's protocol, as in ARMO's Table 1).
 ///
 /// Prints IoU, precision, recall and CD-J2J/J2B/B2B (%, evaluation space: the GT mesh scaled to
-/// a longest side of 1) per category and overall, with a failed-model count. Predictions come
+/// a longest side of 1) per category and overall, with a failed-model count and the mean joints
+/// of prediction and ground truth (recall cannot pass their ratio). Predictions come
 /// from a folder (--pred) or from running a method on each GT mesh (--method). --skin adds the
 /// skinning figures (L1, influence precision/recall, deformation error).
 ///
