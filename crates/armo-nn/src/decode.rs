@@ -144,50 +144,50 @@ fn sample(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions
     let max_joints = options.max_joints.min((positions - 1) / TOKENS_PER_JOINT);
     let mut grammars: Vec<Grammar> =
         (0..b).map(|_| Grammar::with_joint_range(vocab, options.min_joints, max_joints)).collect();
-    let mut done = vec![false; b];
     let mut rngs: Vec<StdRng> =
         (0..b).map(|i| StdRng::seed_from_u64(options.sampling.seed ^ i as u64)).collect();
+    // The sequences still decoding, by their row in the batch: a finished one leaves the batch
+    // (and the cache), so the others do not carry it to the end of the longest.
+    let mut live: Vec<usize> = (0..b).collect();
     let mut cache = DecoderCache::default();
     let mut logits = model.start_decoding(latent, vocab.bos(), &mut cache);
     loop {
         let values: Vec<f32> = logits.into_data().try_to_vec::<f32>().expect("logits are f32");
-        let v = values.len() / b;
-        let mut next = Vec::with_capacity(b);
-        for i in 0..b {
-            let token = if done[i] {
-                vocab.pad()
+        let v = values.len() / live.len();
+        let mut kept_rows = Vec::with_capacity(live.len());
+        let mut next = Vec::with_capacity(live.len());
+        for (row, &i) in live.iter().enumerate() {
+            let g = &grammars[i];
+            let logits = &values[row * v..(row + 1) * v];
+            let full = g.tokens().len() + 1 >= positions;
+            let picked = if full {
+                None
+            } else if options.constrained {
+                choose(logits, |t| g.allows(t), &options.sampling, &mut rngs[i])
             } else {
-                let g = &grammars[i];
-                let row = &values[i * v..(i + 1) * v];
-                let full = g.tokens().len() + 1 >= positions;
-                let picked = if full {
-                    None
-                } else if options.constrained {
-                    choose(row, |t| g.allows(t), &options.sampling, &mut rngs[i])
-                } else {
-                    choose(row, |_| true, &options.sampling, &mut rngs[i])
-                };
-                match picked {
-                    Some(t) if t != vocab.eos() && t != vocab.pad() && t != vocab.bos() => {
-                        if options.constrained {
-                            grammars[i].push(t);
-                        } else {
-                            grammars[i].push_unchecked(t);
-                        }
-                        t
-                    }
-                    _ => {
-                        done[i] = true;
-                        vocab.pad()
-                    }
-                }
+                choose(logits, |_| true, &options.sampling, &mut rngs[i])
             };
-            next.push(token as i64);
+            if let Some(t) = picked.filter(|&t| t != vocab.eos() && t != vocab.pad() && t != vocab.bos()) {
+                if options.constrained {
+                    grammars[i].push(t);
+                } else {
+                    grammars[i].push_unchecked(t);
+                }
+                kept_rows.push(row as i64);
+                next.push(t as i64);
+            }
         }
-        if done.iter().all(|&d| d) {
+        if next.is_empty() {
             break;
         }
-        let tokens = Tensor::<1, Int>::from_data(TensorData::new(next, [b]), &device);
+        if next.len() < live.len() {
+            cache.reorder(Tensor::<1, Int>::from_data(
+                TensorData::new(kept_rows.clone(), [kept_rows.len()]),
+                &device,
+            ));
+            live = kept_rows.iter().map(|&row| live[row as usize]).collect();
+        }
+        let tokens = Tensor::<1, Int>::from_data(TensorData::new(next, [live.len()]), &device);
         logits = model.decode_next(tokens, &mut cache);
     }
     grammars.into_iter().map(Grammar::into_tokens).collect()

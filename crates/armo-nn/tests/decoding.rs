@@ -36,6 +36,39 @@ proptest! {
 }
 
 #[test]
+fn each_sequence_of_a_batch_decodes_as_it_would_alone() {
+    // Sequences finish at different lengths and leave the batch (and its cache) as they do; the
+    // others must decode on as if alone. Sequence i of a batch draws from seed ^ i.
+    let config = ArAeConfig::tiny();
+    let device = Device::flex();
+    device.seed(7);
+    let model = ArAe::new(&config, &device);
+    let rows = 6;
+    let latent = Tensor::<3>::random(
+        [rows, config.latent_tokens, config.latent_channels],
+        Distribution::Normal(0.0, 3.0),
+        &device,
+    );
+    let options = |seed| DecodeOptions {
+        search: Search::Sample,
+        sampling: Sampling { temperature: 1.0, top_k: 0, top_p: 0.95, seed },
+        min_joints: 1,
+        max_joints: 12,
+        constrained: true,
+    };
+    let batch = decode(&model, latent.clone(), config.vocab(), &options(99));
+    let lengths: std::collections::BTreeSet<usize> = batch.iter().map(Vec::len).collect();
+    assert!(
+        lengths.len() > 1,
+        "every sequence has the same length, so none left the batch early: {lengths:?}"
+    );
+    for (i, tokens) in batch.iter().enumerate() {
+        let alone = decode(&model, latent.clone().narrow(0, i, 1), config.vocab(), &options(99 ^ i as u64));
+        assert_eq!(&alone[0], tokens, "sequence {i}");
+    }
+}
+
+#[test]
 fn grammar_admits_generated_skeletons() {
     let config = ArAeConfig::tiny();
     let vocab = config.vocab();

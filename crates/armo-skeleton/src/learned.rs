@@ -20,7 +20,7 @@ use crate::{RigError, SkeletonMethod};
 /// model shipped on 2026-12-20 gains from 8 → 16 candidates on every figure (IoU 51.13 → 52.11 and
 /// 54.17 → 55.36, CD-J2J 5.02 → 4.79 and 4.89 → 4.66, before the pull into the mesh), while 24 and
 /// 32 measured no better than 16 with the model before it (at temperature 1; docs/RESULTS.md).
-/// The cost is decoding time: about 0.2 s more than 8 per 20k-triangle mesh.
+/// The cost is decoding time: about 0.12–0.2 s more than 8 per 20k-triangle mesh.
 pub const DEFAULT_CANDIDATES: usize = 16;
 
 /// What each joint adds to a candidate's [`fit_score`] when one is picked: the score alone
