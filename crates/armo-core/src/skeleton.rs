@@ -179,6 +179,11 @@ impl Skeleton {
         rotations
     }
 
+    /// Names the joints joint0, joint1, … in order: the names armo gives the joints it makes.
+    pub fn renumber_joints(&mut self) {
+        self.names = (0..self.len()).map(|i| format!("joint{i}")).collect();
+    }
+
     /// Keeps the joints for which `keep` is true; a dropped joint's children move to its nearest
     /// kept ancestor. Returns the new skeleton and, for each old joint, its new index if kept.
     pub fn retain(&self, keep: &[bool]) -> (Skeleton, Vec<Option<usize>>) {

@@ -13,11 +13,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
     #[test]
     fn random_models_decode_valid_sequences(seed in 0u64..1_000_000, cap in 1usize..10, top_k in 0usize..20) {
-        let config = ArAeConfig::tiny();
-        let device = Device::flex();
-        device.seed(seed);
-        let model = ArAe::new(&config, &device);
-        let latent = Tensor::<3>::random([3, config.latent_tokens, config.latent_channels], Distribution::Normal(0.0, 3.0), &device);
+        let (config, model, latent) = tiny_model_and_latents(seed, 3, 3.0);
         let options = DecodeOptions {
             search: Search::Sample,
             sampling: Sampling { temperature: 1.0, top_k, top_p: 0.95, seed },
@@ -35,20 +31,25 @@ proptest! {
     }
 }
 
+/// A tiny ArAe with random weights (seeded) and `rows` random latents of standard deviation `std`.
+fn tiny_model_and_latents(seed: u64, rows: usize, std: f64) -> (ArAeConfig, ArAe, Tensor<3>) {
+    let config = ArAeConfig::tiny();
+    let device = Device::flex();
+    device.seed(seed);
+    let model = ArAe::new(&config, &device);
+    let latent = Tensor::<3>::random(
+        [rows, config.latent_tokens, config.latent_channels],
+        Distribution::Normal(0.0, std),
+        &device,
+    );
+    (config, model, latent)
+}
+
 #[test]
 fn each_sequence_of_a_batch_decodes_as_it_would_alone() {
     // Sequences finish at different lengths and leave the batch (and its cache) as they do; the
     // others must decode on as if alone. Sequence i of a batch draws from seed ^ i.
-    let config = ArAeConfig::tiny();
-    let device = Device::flex();
-    device.seed(7);
-    let model = ArAe::new(&config, &device);
-    let rows = 6;
-    let latent = Tensor::<3>::random(
-        [rows, config.latent_tokens, config.latent_channels],
-        Distribution::Normal(0.0, 3.0),
-        &device,
-    );
+    let (config, model, latent) = tiny_model_and_latents(7, 6, 3.0);
     let options = |seed| DecodeOptions {
         search: Search::Sample,
         sampling: Sampling { temperature: 1.0, top_k: 0, top_p: 0.95, seed },
@@ -113,15 +114,8 @@ fn grammar_forces_root_parent_and_eos_at_the_cap() {
 
 #[test]
 fn cached_decoding_matches_the_full_forward_pass() {
-    let config = ArAeConfig::tiny();
-    let device = Device::flex();
-    device.seed(11);
-    let model = ArAe::new(&config, &device);
-    let latent = Tensor::<3>::random(
-        [2, config.latent_tokens, config.latent_channels],
-        Distribution::Normal(0.0, 1.0),
-        &device,
-    );
+    let (config, model, latent) = tiny_model_and_latents(11, 2, 1.0);
+    let device = latent.device();
     let tokens: Vec<i64> = vec![config.vocab().bos() as i64, 5, 9, 200, 5, 9, 200, 5, 9, 200, 17, 3, 88];
     let t = tokens.len();
     let both: Vec<i64> = tokens.iter().chain(&tokens).copied().collect();
@@ -153,12 +147,8 @@ proptest! {
     /// come most likely first, and a beam of one is greedy decoding.
     #[test]
     fn beam_search_scores_its_sequences_exactly(seed in 0u64..1_000_000, cap in 1usize..6) {
-        let config = ArAeConfig::tiny();
-        let device = Device::flex();
-        device.seed(seed);
-        let model = ArAe::new(&config, &device);
+        let (config, model, latent) = tiny_model_and_latents(seed, 2, 3.0);
         let vocab = config.vocab();
-        let latent = Tensor::<3>::random([2, config.latent_tokens, config.latent_channels], Distribution::Normal(0.0, 3.0), &device);
         let greedy = DecodeOptions::greedy(cap);
         let beams = beam_search(&model, latent.clone(), vocab, &greedy, 4);
         for (i, hypotheses) in beams.iter().enumerate() {

@@ -78,7 +78,7 @@ impl SkeletonMethod for Geometric {
             parents: nodes.iter().map(|n| n.parent).collect(),
         };
         let (mut skeleton, _) = skeleton.retain(&kept);
-        skeleton.names = (0..skeleton.len()).map(|i| format!("joint{i}")).collect();
+        skeleton.renumber_joints();
         Ok(skeleton.with_single_root())
     }
 }

@@ -203,7 +203,7 @@ fn without_zero_length_bones(skeleton: Skeleton) -> Skeleton {
         return skeleton;
     }
     let (mut merged, _) = skeleton.retain(&keep);
-    merged.names = (0..merged.len()).map(|i| format!("joint{i}")).collect();
+    merged.renumber_joints();
     merged
 }
 
