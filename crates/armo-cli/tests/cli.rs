@@ -604,3 +604,38 @@ fn image_size(path: &Path) -> (u32, u32) {
     let be = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
     (be(16), be(20))
 }
+
+#[test]
+fn eval_over_several_seeds_reports_each_and_their_mean() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = dir.path().join("gt");
+    let made = armo(&["synth", "--count", "2", "--seed", "5", "--out", gt.to_str().unwrap()]);
+    assert!(made.status.success(), "{}", text(&made.stderr));
+    let eval = |extra: &[&str], json: &Path| {
+        let mut args = vec!["eval", "--gt", gt.to_str().unwrap(), "--method", "learned", "--candidates", "3"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--json", json.to_str().unwrap()]);
+        let out = armo(&args);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let json: serde_json::Value = serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap();
+        (text(&out.stdout), json)
+    };
+    let (stdout, both) = eval(&["--seeds", "2", "--seed", "3"], &dir.path().join("both.json"));
+    assert!(stdout.contains("seed 3: IoU") && stdout.contains("seed 4: IoU"), "{stdout}");
+    assert!(stdout.contains("| overall | 4/4 |"), "{stdout}");
+    let (_, alone) = eval(&["--seed", "4"], &dir.path().join("alone.json"));
+
+    // The second seed's rows are exactly what a run with that seed alone gives.
+    let rows = both["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for row in alone["rows"].as_array().unwrap() {
+        let id = format!("{} seed 4", row["id"].as_str().unwrap());
+        let same = rows.iter().find(|r| r["id"] == id.as_str()).unwrap_or_else(|| panic!("no row {id}"));
+        assert_eq!(same["skeleton"], row["skeleton"], "{id}");
+    }
+    // The summary is the plain mean over every model and seed.
+    let iou = |r: &serde_json::Value| r["skeleton"]["iou"].as_f64().unwrap();
+    let mean = rows.iter().map(iou).sum::<f64>() / 4.0;
+    let overall = both["summaries"].as_array().unwrap().last().unwrap();
+    assert!((iou(overall) - mean).abs() < 1e-9, "{overall} against {mean}");
+}

@@ -25,6 +25,8 @@ pub struct SkeletonOptions {
     pub model: Option<PathBuf>,
     /// Seeds the surface points and the diffusion noise.
     pub seed: u64,
+    /// Surface points sampled from the mesh (default: the count the model trained with).
+    pub points: Option<usize>,
     /// Latents sampled; the skeleton that fits the mesh best is kept.
     pub candidates: usize,
     /// Added to a candidate's fit score per joint when one is picked.
@@ -48,6 +50,7 @@ impl Default for SkeletonOptions {
         Self {
             model: None,
             seed: 0,
+            points: None,
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
@@ -68,6 +71,9 @@ fn learned(options: &SkeletonOptions) -> Result<Box<dyn SkeletonMethod>> {
 /// need more than [`SkeletonMethod`] (its stage timings).
 pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     // The options that need no model are checked before one is loaded.
+    if options.points.is_some_and(|n| !(64..=16384).contains(&n)) {
+        bail!("--points must be between 64 and 16384");
+    }
     if !(1..=64).contains(&options.candidates) {
         bail!("--candidates must be between 1 and 64");
     }
@@ -98,6 +104,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
         bail!("joint counts need 1 ≤ --min-joints ≤ --max-joints ≤ {cap} (this model's cap)");
     }
     method.point_seed = options.seed;
+    method.points = options.points.unwrap_or(method.points);
     method.options.candidates = options.candidates;
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;

@@ -98,6 +98,8 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         SkeletonOptions { joint_cost: f32::NAN, ..SkeletonOptions::default() },
         SkeletonOptions { temperature: 0.0, ..SkeletonOptions::default() },
         SkeletonOptions { temperature: f32::NAN, ..SkeletonOptions::default() },
+        SkeletonOptions { points: Some(10), ..SkeletonOptions::default() },
+        SkeletonOptions { points: Some(1 << 20), ..SkeletonOptions::default() },
     ] {
         assert!(skeleton_method("learned", &bad).is_err(), "{bad:?}");
     }

@@ -16,12 +16,12 @@ use armo_tokens::{Strictness, detokenize};
 use crate::{RigError, SkeletonMethod};
 
 /// Skeletons sampled per mesh by default; the best fit is kept. With the consensus pick more
-/// samples help: on both generated tuning sets (256 models of seed 77777777, 512 of 55555555) the
-/// model shipped on 2026-12-20 gains from 8 → 16 candidates on every figure (IoU 51.13 → 52.11 and
-/// 54.17 → 55.36, CD-J2J 5.02 → 4.79 and 4.89 → 4.66, before the pull into the mesh), while 24 and
-/// 32 measured no better than 16 with the model before it (at temperature 1; docs/RESULTS.md).
-/// The cost is decoding time: about 0.12–0.2 s more than 8 per 20k-triangle mesh.
-pub const DEFAULT_CANDIDATES: usize = 16;
+/// samples help, and one seed's figures vary, so counts are compared over seeds 0–2 on both
+/// generated tuning sets (256 models of seed 77777777, 512 of 55555555): with the model shipped on
+/// 2026-12-20, 32 candidates beat 16 on every figure of both (IoU 52.68 → 53.84 and 54.74 →
+/// 55.05, CD-J2J 4.74 → 4.55 and 4.62 → 4.54, 1,024 points; docs/RESULTS.md). The cost is
+/// decoding time: about twice that of 16.
+pub const DEFAULT_CANDIDATES: usize = 32;
 
 /// What each joint adds to a candidate's [`fit_score`] when one is picked: the score alone
 /// favours more bones (they cover more surface), so without a cost the pick has more joints than
@@ -43,6 +43,12 @@ pub struct Learned {
     pub options: RigOptions,
     /// Seed of the surface points (the sampler's seed is in `options`).
     pub point_seed: u64,
+    /// Surface points sampled from the mesh: by default the count the model trained with, but
+    /// any count works (the point encoder's queries attend over a set). More points read the
+    /// surface more steadily: 2,048 instead of the shipped model's 1,024 were better on every
+    /// figure of one generated tuning set and worse in IoU on the other at 32 candidates, so the
+    /// default stayed (docs/RESULTS.md).
+    pub points: usize,
     /// Added to a candidate's fit score per joint ([`DEFAULT_JOINT_COST`]).
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others ([`DEFAULT_CONSENSUS`]).
@@ -57,7 +63,14 @@ impl Learned {
             decode: armo_nn::DecodeOptions::greedy(rigger.arae_config.max_joints.min(64)),
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
         };
-        Self { rigger, options, point_seed: 0, joint_cost: DEFAULT_JOINT_COST, consensus: DEFAULT_CONSENSUS }
+        Self {
+            points: rigger.points,
+            rigger,
+            options,
+            point_seed: 0,
+            joint_cost: DEFAULT_JOINT_COST,
+            consensus: DEFAULT_CONSENSUS,
+        }
     }
 
     /// The model of a model folder (an `armo train rig` run): its final weights, else its
@@ -108,8 +121,7 @@ impl Learned {
         }
         let space = Normalization::model_space(mesh);
         let local = Mesh::new(space.apply_all(&mesh.positions), mesh.triangles.clone());
-        let cloud =
-            PointCloud::sample(&local, self.rigger.points, self.point_seed).ok_or(RigError::NoSurface)?;
+        let cloud = PointCloud::sample(&local, self.points, self.point_seed).ok_or(RigError::NoSurface)?;
         let points = start.elapsed();
         let (lo, hi) = local.bounds().ok_or(RigError::EmptyMesh)?;
         let config = &self.rigger.arae_config;
@@ -239,6 +251,9 @@ fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     // strays pulled onto one voxel centre would make a zero-length bone, which has no direction,
     // and one beside another joint would be merged with it by the evaluation protocol.
     let mut taken = vec![false; grid.cells.len()];
+    // A solid voxel on the box's edge can have its centre just outside the box, where no joint
+    // belongs (the candidates were moved into it): the new place is clamped back into it.
+    let Some((lo, hi)) = mesh.bounds() else { return };
     for &p in &skeleton.positions {
         taken[voxel(p)] = true;
     }
@@ -248,7 +263,7 @@ fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
             continue;
         }
         if let Some(&(i, c)) = nearest_voxel(&solid, p, |i| !taken[i]) {
-            skeleton.positions[j] = c;
+            skeleton.positions[j] = c.clamp(lo, hi);
             taken[i] = true;
         }
     }
@@ -350,6 +365,24 @@ mod tests {
                 assert!(p[j].distance(p[k]) > 0.01, "joints {k} and {j} meet at {}", p[j]);
             }
         }
+    }
+
+    #[test]
+    fn a_pulled_joint_stays_in_the_mesh_box() {
+        // Across the tube's narrow axes the voxel grid is centred on the box with a fraction of
+        // a voxel to spare, so the centre of a voxel the skin passes through can lie outside it.
+        let mesh = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
+        let (lo, hi) = mesh.bounds().unwrap();
+        let mid = 0.5 * (lo.y + hi.y);
+        let mut skeleton = Skeleton {
+            names: vec!["a".into(), "b".into()],
+            positions: vec![Vec3::new(0.0, mid, 0.0), Vec3::new(hi.x + 0.5, mid, 0.0)],
+            parents: vec![None, Some(0)],
+        };
+        pull_inside(&mut skeleton, &mesh);
+        let p = skeleton.positions[1];
+        assert!(p.cmpge(lo).all() && p.cmple(hi).all(), "{p} outside {lo}..{hi}");
+        assert!(hi.x - p.x < 0.05, "pulled onto the near side: {p}");
     }
 
     #[test]

@@ -2,6 +2,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use armo_eval::Table;
 use armo_nn::{DecodeOptions, ORDERING, Pick, Search};
 use armo_pipeline::{EvalSource, GroundTruth, Poses, evaluate, skeleton_method, skinning_method};
 use armo_train::dataset::load_real;
@@ -21,6 +22,7 @@ use armo_train::{TrainingSet, ValidationSet, held_out_real, load_run, validate};
 ///
 /// Examples:
 ///   armo eval --gt ../shared/data/rigged --split test --method learned --poses 4
+///   armo eval --gt ../shared/data/rigged --split test --method learned --seeds 6
 ///   armo eval --gt ../shared/data/rigged --method geometric
 ///   armo eval --gt ../shared/data/rigged --arae checkpoints/arae-long --generated 512 --poses 4
 ///   armo eval --gt ../shared/data/rigged --arae checkpoints/arae-long --beam 8 --pick reencoding
@@ -73,6 +75,12 @@ pub struct Args {
     /// With --poses and --method: the largest rotation per joint, degrees.
     #[arg(long, default_value_t = 25.0)]
     pose_degrees: f32,
+    /// With --method: run it with this many seeds (--seed, --seed + 1, …) and report means over
+    /// every model and seed, after one overall line per seed. A learned rig depends on its seed
+    /// (surface points, sampled candidates): on the 13 real test models one seed's overall IoU
+    /// varies by several points, so compare methods over several.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64), requires = "method")]
+    seeds: u64,
     /// With --arae: beam search keeping this many sequences (1 = greedy).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64), requires = "arae")]
     beam: u16,
@@ -94,26 +102,47 @@ pub fn run(args: Args) -> Result<()> {
     }
     let Some(gt) = &args.gt else { bail!("--gt is required") };
     let gt = GroundTruth::open(gt, args.split.as_deref())?;
-    let skeleton = args.method.as_deref().map(|m| skeleton_method(m, &args.learned.options())).transpose()?;
     let skinning = args
         .skin_method
         .as_deref()
         .map(|m| skinning_method(m, &args.skinning_options.options()))
         .transpose()?;
-    let source = match (&args.pred, &skeleton, &skinning) {
-        (Some(dir), None, None) => EvalSource::Predictions(dir.clone()),
+    match (&args.pred, &args.method, &skinning) {
         (None, None, None) => bail!("say what to evaluate: --pred DIR, --method NAME or --skin-method NAME"),
-        (Some(_), _, _) => bail!("--pred cannot be combined with --method or --skin-method"),
-        (None, s, k) => EvalSource::Methods { skeleton: s.as_deref(), skinning: k.as_deref() },
-    };
-    let bar = super::progress(gt.manifest.entries.len() * (args.poses + 1), "evaluating");
-    let start = Instant::now();
-    if args.poses > 0 && matches!(source, EvalSource::Predictions(_)) {
-        bail!("--poses needs --method or --skin-method (predictions are of the rest pose)");
+        (Some(_), Some(_), _) | (Some(_), _, Some(_)) => {
+            bail!("--pred cannot be combined with --method or --skin-method")
+        }
+        (Some(_), None, None) if args.poses > 0 => {
+            bail!("--poses needs --method or --skin-method (predictions are of the rest pose)")
+        }
+        _ => {}
     }
+    let runs = gt.manifest.entries.len() * (args.poses + 1) * args.seeds as usize;
+    let bar = super::progress(runs, "evaluating");
+    let start = Instant::now();
     let poses = Poses { count: args.poses, degrees: args.pose_degrees };
-    let table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1));
+    let mut table = Table { rows: Vec::new() };
+    for k in 0..args.seeds {
+        let mut options = args.learned.options();
+        options.seed += k;
+        let skeleton = args.method.as_deref().map(|m| skeleton_method(m, &options)).transpose()?;
+        let source = match (&args.pred, &skeleton) {
+            (Some(dir), _) => EvalSource::Predictions(dir.clone()),
+            (None, s) => EvalSource::Methods { skeleton: s.as_deref(), skinning: skinning.as_deref() },
+        };
+        let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1));
+        if args.seeds > 1 {
+            bar.suspend(|| println!("seed {}: {}", options.seed, overall_line(&seed_table)));
+            for row in &mut seed_table.rows {
+                row.id = format!("{} seed {}", row.id, options.seed);
+            }
+        }
+        table.rows.append(&mut seed_table.rows);
+    }
     bar.finish_and_clear();
+    if args.seeds > 1 {
+        println!("\nMeans over {} seeds, every model and seed a row:\n", args.seeds);
+    }
     let seconds = start.elapsed().as_secs_f64();
     if table.rows.iter().any(|r| r.skeleton.is_some()) {
         println!("Skeleton (docs/protocol §2, %):\n\n{}", table.skeleton_markdown());
@@ -133,6 +162,25 @@ pub fn run(args: Args) -> Result<()> {
         armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }
     Ok(())
+}
+
+/// One seed's overall skeleton figures (%), as the table's columns name them.
+fn overall_line(table: &Table) -> String {
+    let overall = table.summaries().pop().and_then(|s| s.skeleton.map(|m| (s, m)));
+    match overall {
+        Some((s, m)) => format!(
+            "IoU {:.2}, Prec. {:.2}, Rec. {:.2}, CD-J2J {:.2}, CD-J2B {:.2}, CD-B2B {:.2}, joints {:.1} ({} failed)",
+            100.0 * m.iou,
+            100.0 * m.precision,
+            100.0 * m.recall,
+            100.0 * m.cd_j2j,
+            100.0 * m.cd_j2b,
+            100.0 * m.cd_b2b,
+            m.joints,
+            s.failed
+        ),
+        None => "no skeleton figures".into(),
+    }
 }
 
 /// Reconstruction of held-out skeletons by a trained ArAE (see `--arae`).

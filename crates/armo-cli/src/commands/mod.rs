@@ -103,6 +103,10 @@ pub struct LearnedArgs {
     /// gives the same rig.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Surface points read from the mesh, 64 to 16,384 (default: the count the model trained
+    /// with, 1,024 for the shipped one; more read the shape more steadily and cost some time).
+    #[arg(long)]
+    points: Option<usize>,
     /// Skeletons decoded per mesh (the first greedily, the others sampled); the one that fits
     /// the mesh best (surface covered by bones, no joint outside) and agrees most with the others
     /// is kept. 1 is fastest; at most 64.
@@ -140,6 +144,7 @@ impl LearnedArgs {
         armo_pipeline::SkeletonOptions {
             model: self.model.clone(),
             seed: self.seed,
+            points: self.points,
             candidates: self.candidates,
             joint_cost: self.joint_cost,
             consensus: self.consensus,
