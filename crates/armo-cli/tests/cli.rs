@@ -633,9 +633,24 @@ fn eval_over_several_seeds_reports_each_and_their_mean() {
         let same = rows.iter().find(|r| r["id"] == id.as_str()).unwrap_or_else(|| panic!("no row {id}"));
         assert_eq!(same["skeleton"], row["skeleton"], "{id}");
     }
+    assert_eq!(both["seeds"], serde_json::json!([3, 4]));
+    let skeletons = |seed: u64| -> Vec<serde_json::Value> {
+        let tail = format!(" seed {seed}");
+        rows.iter()
+            .filter(|r| r["id"].as_str().unwrap().ends_with(&tail))
+            .map(|r| r["skeleton"].clone())
+            .collect()
+    };
+    assert_ne!(skeletons(3), skeletons(4), "each seed rigs differently");
     // The summary is the plain mean over every model and seed.
     let iou = |r: &serde_json::Value| r["skeleton"]["iou"].as_f64().unwrap();
     let mean = rows.iter().map(iou).sum::<f64>() / 4.0;
     let overall = both["summaries"].as_array().unwrap().last().unwrap();
     assert!((iou(overall) - mean).abs() < 1e-9, "{overall} against {mean}");
+
+    // Predictions have no seed.
+    let refused =
+        armo(&["eval", "--gt", gt.to_str().unwrap(), "--pred", gt.to_str().unwrap(), "--seeds", "2"]);
+    assert!(!refused.status.success());
+    assert!(text(&refused.stderr).contains("--seeds needs --method"), "{}", text(&refused.stderr));
 }

@@ -151,9 +151,9 @@ impl Rigger {
     }
 
     /// Skeleton token sequences (coordinates only) for `cloud`, a shape in model space (any
-    /// number of points; the model trained with [`Rigger::points`]): one per candidate (a latent drawn by diffusion; the direct
-    /// variant samples its tokens instead, greedily for the first candidate); and how long each
-    /// stage took.
+    /// number of points; the model trained with [`Rigger::points`]): one per candidate (a latent
+    /// drawn by diffusion; the direct variant samples its tokens instead, greedily for the first
+    /// candidate); and how long each stage took.
     pub fn skeleton_tokens(
         &self,
         cloud: &PointCloud,

@@ -3,7 +3,9 @@
 
 use std::path::Path;
 
-use armo_pipeline::{SkeletonOptions, SkinningOptions, rig, skeleton_method, skinning_method};
+use armo_pipeline::{
+    SkeletonOptions, SkinningOptions, learned_method, rig, skeleton_method, skinning_method,
+};
 
 /// Rigs the example with `method`; the joints lie in the mesh's box grown by `margin` of its
 /// longest side.
@@ -90,6 +92,10 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         skeleton_method("learned", &options).unwrap().skeleton(&mesh).unwrap().len()
     };
     assert!(joints(1.0) <= joints(0.0), "{} vs {}", joints(1.0), joints(0.0));
+    // Surface points: the model's own count unless asked for another.
+    assert_eq!(learned_method(&SkeletonOptions::default()).unwrap().points, 1024);
+    let more = SkeletonOptions { points: Some(2048), ..SkeletonOptions::default() };
+    assert_eq!(learned_method(&more).unwrap().points, 2048);
     for bad in [
         SkeletonOptions { min_joints: 7, max_joints: Some(6), ..SkeletonOptions::default() },
         SkeletonOptions { max_joints: Some(1000), ..SkeletonOptions::default() },

@@ -46,8 +46,8 @@ pub struct Learned {
     /// Surface points sampled from the mesh: by default the count the model trained with, but
     /// any count works (the point encoder's queries attend over a set). More points read the
     /// surface more steadily: 2,048 instead of the shipped model's 1,024 were better on every
-    /// figure of one generated tuning set and worse in IoU on the other at 32 candidates, so the
-    /// default stayed (docs/RESULTS.md).
+    /// figure of one generated tuning set, and on the other lower in IoU, precision and recall
+    /// (equal in the distances) at 32 candidates, so the default stayed (docs/RESULTS.md).
     pub points: usize,
     /// Added to a candidate's fit score per joint ([`DEFAULT_JOINT_COST`]).
     pub joint_cost: f32,
@@ -232,8 +232,8 @@ const PULL_MARGIN: f32 = 2.0;
 /// Moves every joint in open space around the mesh's solid (voxelised at [`INSIDE_RESOLUTION`];
 /// an empty pocket left inside an open mesh is not open space) that is more than [`PULL_MARGIN`]
 /// voxels from the nearest solid voxel's centre onto the nearest solid voxel centre that holds no
-/// joint yet (that one, unless taken; often a surface voxel), or leaves it where no solid voxel is
-/// free: no joint of a rig belongs in empty space, yet a decoded one sometimes lands there (the
+/// joint yet (that one, unless taken; often a surface voxel), clamped into the mesh's box, or
+/// leaves it where no solid voxel is free: no joint of a rig belongs in empty space, yet a decoded one sometimes lands there (the
 /// shipped dino example had one in front of its feet).
 fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
@@ -243,6 +243,9 @@ fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     if strays.is_empty() {
         return;
     }
+    // A solid voxel on the box's edge can have its centre just outside the box, where no joint
+    // belongs (the candidates were moved into it): the new place is clamped back into it.
+    let Some((lo, hi)) = mesh.bounds() else { return };
     let solid: Vec<(usize, Vec3)> = (0..grid.cells.len())
         .filter(|&i| grid.is_solid(i))
         .map(|i| (i, grid.center(grid.coords(i))))
@@ -251,9 +254,6 @@ fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     // strays pulled onto one voxel centre would make a zero-length bone, which has no direction,
     // and one beside another joint would be merged with it by the evaluation protocol.
     let mut taken = vec![false; grid.cells.len()];
-    // A solid voxel on the box's edge can have its centre just outside the box, where no joint
-    // belongs (the candidates were moved into it): the new place is clamped back into it.
-    let Some((lo, hi)) = mesh.bounds() else { return };
     for &p in &skeleton.positions {
         taken[voxel(p)] = true;
     }

@@ -78,8 +78,9 @@ pub struct Args {
     /// With --method: run it with this many seeds (--seed, --seed + 1, …) and report means over
     /// every model and seed, after one overall line per seed. A learned rig depends on its seed
     /// (surface points, sampled candidates): on the 13 real test models one seed's overall IoU
-    /// varies by several points, so compare methods over several.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64), requires = "method")]
+    /// varies by several points, so compare methods over several. A method without a seed (the
+    /// geometric one) gives the same figures each time.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
     seeds: u64,
     /// With --arae: beam search keeping this many sequences (1 = greedy).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64), requires = "arae")]
@@ -97,6 +98,9 @@ enum PickArg {
 }
 
 pub fn run(args: Args) -> Result<()> {
+    if args.seeds > 1 && args.method.is_none() {
+        bail!("--seeds needs --method: predictions, skinning on the GT skeleton and --arae have no seed");
+    }
     if let Some(run) = &args.arae {
         return eval_arae(&args, run);
     }
@@ -117,24 +121,34 @@ pub fn run(args: Args) -> Result<()> {
         }
         _ => {}
     }
-    let runs = gt.manifest.entries.len() * (args.poses + 1) * args.seeds as usize;
+    // Every seed's method is built (and its options checked) before any work starts.
+    let first = args.learned.options().seed;
+    let seeds: Vec<u64> =
+        (0..args.seeds).map(|k| first.checked_add(k)).collect::<Option<_>>().ok_or_else(|| {
+            anyhow::anyhow!("--seed {first} with --seeds {} passes the largest seed", args.seeds)
+        })?;
+    let methods = seeds
+        .iter()
+        .map(|&seed| {
+            let options = armo_pipeline::SkeletonOptions { seed, ..args.learned.options() };
+            args.method.as_deref().map(|m| skeleton_method(m, &options)).transpose()
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let runs = gt.manifest.entries.len() * (args.poses + 1) * seeds.len();
     let bar = super::progress(runs, "evaluating");
     let start = Instant::now();
     let poses = Poses { count: args.poses, degrees: args.pose_degrees };
-    let mut table = Table { rows: Vec::new() };
-    for k in 0..args.seeds {
-        let mut options = args.learned.options();
-        options.seed += k;
-        let skeleton = args.method.as_deref().map(|m| skeleton_method(m, &options)).transpose()?;
-        let source = match (&args.pred, &skeleton) {
+    let mut table = Table::default();
+    for (seed, skeleton) in seeds.iter().zip(&methods) {
+        let source = match (&args.pred, skeleton) {
             (Some(dir), _) => EvalSource::Predictions(dir.clone()),
             (None, s) => EvalSource::Methods { skeleton: s.as_deref(), skinning: skinning.as_deref() },
         };
         let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1));
-        if args.seeds > 1 {
-            bar.suspend(|| println!("seed {}: {}", options.seed, overall_line(&seed_table)));
+        if seeds.len() > 1 {
+            bar.suspend(|| println!("seed {seed}: {}", overall_line(&seed_table)));
             for row in &mut seed_table.rows {
-                row.id = format!("{} seed {}", row.id, options.seed);
+                row.id = format!("{} seed {seed}", row.id);
             }
         }
         table.rows.append(&mut seed_table.rows);
@@ -156,8 +170,9 @@ pub fn run(args: Args) -> Result<()> {
     }
     eprintln!("{} models in {seconds:.1} s ({} failed)", table.rows.len(), failed.len());
     if let Some(path) = &args.json {
-        let json =
-            serde_json::json!({ "rows": table.rows, "summaries": table.summaries(), "seconds": seconds });
+        let json = serde_json::json!({
+            "rows": table.rows, "summaries": table.summaries(), "seeds": seeds, "seconds": seconds
+        });
         let text = serde_json::to_string_pretty(&json)?;
         armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }
