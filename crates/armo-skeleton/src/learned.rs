@@ -233,8 +233,8 @@ const PULL_MARGIN: f32 = 2.0;
 /// an empty pocket left inside an open mesh is not open space) that is more than [`PULL_MARGIN`]
 /// voxels from the nearest solid voxel's centre onto the nearest solid voxel centre that holds no
 /// joint yet (that one, unless taken; often a surface voxel), clamped into the mesh's box, or
-/// leaves it where no solid voxel is free: no joint of a rig belongs in empty space, yet a decoded one sometimes lands there (the
-/// shipped dino example had one in front of its feet).
+/// leaves it where no solid voxel is free: no joint of a rig belongs in empty space, yet a decoded
+/// one sometimes lands there (the shipped dino example had one in front of its feet).
 fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
     let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
     let open = grid.open_space();

@@ -121,26 +121,29 @@ pub fn run(args: Args) -> Result<()> {
         }
         _ => {}
     }
-    // Every seed's method is built (and its options checked) before any work starts.
-    let first = args.learned.options().seed;
+    let options = args.learned.options();
+    let first = options.seed;
     let seeds: Vec<u64> =
         (0..args.seeds).map(|k| first.checked_add(k)).collect::<Option<_>>().ok_or_else(|| {
             anyhow::anyhow!("--seed {first} with --seeds {} passes the largest seed", args.seeds)
         })?;
-    let methods = seeds
-        .iter()
-        .map(|&seed| {
-            let options = armo_pipeline::SkeletonOptions { seed, ..args.learned.options() };
-            args.method.as_deref().map(|m| skeleton_method(m, &options)).transpose()
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let method_with = |seed: u64| {
+        let options = armo_pipeline::SkeletonOptions { seed, ..options.clone() };
+        args.method.as_deref().map(|m| skeleton_method(m, &options)).transpose()
+    };
+    // The first seed's method is built, and the options checked, before any work starts; the
+    // others differ only in their seed and are built in turn, so one model is loaded at a time.
+    let mut skeleton = method_with(first)?;
     let runs = gt.manifest.entries.len() * (args.poses + 1) * seeds.len();
     let bar = super::progress(runs, "evaluating");
     let start = Instant::now();
     let poses = Poses { count: args.poses, degrees: args.pose_degrees };
     let mut table = Table::default();
-    for (seed, skeleton) in seeds.iter().zip(&methods) {
-        let source = match (&args.pred, skeleton) {
+    for (k, &seed) in seeds.iter().enumerate() {
+        if k > 0 {
+            skeleton = method_with(seed)?;
+        }
+        let source = match (&args.pred, &skeleton) {
             (Some(dir), _) => EvalSource::Predictions(dir.clone()),
             (None, s) => EvalSource::Methods { skeleton: s.as_deref(), skinning: skinning.as_deref() },
         };
