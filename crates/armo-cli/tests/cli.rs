@@ -78,6 +78,13 @@ fn every_command_has_help() {
         assert!(out.status.success());
         assert!(text(&out.stdout).contains("Usage"), "{cmd:?}");
     }
+    // The long help's prose names the default candidate count, which clap does not fill in.
+    let rig = text(&armo(&["rig", "--help"]).stdout).split_whitespace().collect::<Vec<_>>().join(" ");
+    let count = armo_skeleton::learned::DEFAULT_CANDIDATES;
+    assert!(
+        rig.contains(&format!(" {count} skeletons (--candidates)")),
+        "rig --help states {count} candidates: {rig}"
+    );
 }
 
 /// An ArAE run of 6 steps that trains in seconds.

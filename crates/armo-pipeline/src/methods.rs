@@ -29,6 +29,8 @@ pub struct SkeletonOptions {
     pub points: Option<usize>,
     /// Latents sampled; the skeleton that fits the mesh best is kept.
     pub candidates: usize,
+    /// Orientations the mesh is read in, the best kept (1: upright only; `Learned::views`).
+    pub views: usize,
     /// Added to a candidate's fit score per joint when one is picked.
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others when one is picked.
@@ -52,6 +54,7 @@ impl Default for SkeletonOptions {
             seed: 0,
             points: None,
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
+            views: armo_skeleton::learned::DEFAULT_VIEWS,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
@@ -76,6 +79,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     }
     if !(1..=64).contains(&options.candidates) {
         bail!("--candidates must be between 1 and 64");
+    }
+    if !(1..=armo_skeleton::learned::MAX_VIEWS).contains(&options.views) {
+        bail!("--views must be between 1 and {}", armo_skeleton::learned::MAX_VIEWS);
     }
     if !(0.0..=1.0).contains(&options.joint_cost) {
         bail!("--joint-cost must be between 0 and 1");
@@ -106,6 +112,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.point_seed = options.seed;
     method.points = options.points.unwrap_or(method.points);
     method.options.candidates = options.candidates;
+    method.views = options.views;
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;
     method.options.temperature = options.temperature;

@@ -2,12 +2,15 @@
 //! surface points → shape tokens → a skeleton latent (by DDIM, or straight from the point encoder
 //! in the direct variant) → grammar-constrained decoding → detokenised skeleton, back in the mesh's
 //! own space. With several candidates, the skeleton that fits the mesh best by a score that needs
-//! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]). Model folders are read here, with armo-io's reader.
+//! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]).
+//! With several views ([`Learned::views`]) the mesh is also read tilted, and the view whose
+//! candidates score best is the one decoded in full: the network reads a shape best in the
+//! orientation it learned. Model folders are read here, with armo-io's reader.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use armo_core::{Mesh, Normalization, Skeleton, Vec3};
+use armo_core::{Mesh, Normalization, Quat, Skeleton, Vec3};
 use armo_geom::segment::segment_distance;
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
 use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};
@@ -53,6 +56,10 @@ pub struct Learned {
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others ([`DEFAULT_CONSENSUS`]).
     pub consensus: f32,
+    /// Orientations the mesh is read in before the candidates are decoded ([`view_turns`], 1 to
+    /// [`MAX_VIEWS`]; 1: upright only). With more, each gets [`SCOUT_CANDIDATES`] and the one
+    /// whose pick scores best gets the candidates: a tilted mesh is read turned back.
+    pub views: usize,
 }
 
 impl Learned {
@@ -70,6 +77,7 @@ impl Learned {
             point_seed: 0,
             joint_cost: DEFAULT_JOINT_COST,
             consensus: DEFAULT_CONSENSUS,
+            views: DEFAULT_VIEWS,
         }
     }
 
@@ -115,17 +123,71 @@ impl Learned {
 
     /// The best candidate skeleton of `mesh` in the mesh's space, and the time of each stage.
     pub fn skeleton_timed(&self, mesh: &Mesh) -> Result<(Skeleton, LearnedTiming), RigError> {
-        let start = Instant::now();
         if mesh.positions.is_empty() {
             return Err(RigError::EmptyMesh);
         }
         let space = Normalization::model_space(mesh);
         let local = Mesh::new(space.apply_all(&mesh.positions), mesh.triangles.clone());
-        let cloud = PointCloud::sample(&local, self.points, self.point_seed).ok_or(RigError::NoSurface)?;
-        let points = start.elapsed();
-        let (lo, hi) = local.bounds().ok_or(RigError::EmptyMesh)?;
+        let mut timing = LearnedTiming::default();
+        let view = match self.views {
+            0 | 1 => View::upright(&local),
+            n => self.steadiest_view(&local, n, &mut timing)?,
+        };
+        let (_, mut best) =
+            self.pick(&view, self.options.candidates, &mut timing)?.ok_or(RigError::Decode)?;
+        if view.turn != Quat::IDENTITY {
+            // Back from a turned view's box, a joint may stand beside the mesh's own: into it, as
+            // every candidate is moved into its view's box.
+            let (lo, hi) = local.bounds().ok_or(RigError::EmptyMesh)?;
+            best.positions = best.positions.iter().map(|&p| view.back(p).clamp(lo, hi)).collect();
+            best = without_zero_length_bones(best);
+        }
+        pull_inside(&mut best, &local);
+        best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
+        Ok((best, timing))
+    }
+
+    /// The first `count` of [`view_turns`] whose [`SCOUT_CANDIDATES`] candidates give the best
+    /// pick score (a turned view's plus [`VIEW_BIAS`]): the network reads a shape best in the
+    /// orientation it learned, so a tilted mesh is read turned back.
+    fn steadiest_view(
+        &self,
+        local: &Mesh,
+        count: usize,
+        timing: &mut LearnedTiming,
+    ) -> Result<View, RigError> {
+        let mut best: Option<(f32, View)> = None;
+        for turn in view_turns().take(count) {
+            let view = View::turned(local, turn);
+            let bias = if turn == Quat::IDENTITY { 0.0 } else { VIEW_BIAS };
+            if let Some((score, _)) = self.pick(&view, SCOUT_CANDIDATES, timing)?
+                && best.as_ref().is_none_or(|(b, _)| score + bias < *b)
+            {
+                best = Some((score + bias, view));
+            }
+        }
+        Ok(best.map_or_else(|| View::upright(local), |(_, view)| view))
+    }
+
+    /// The best of `candidates` skeletons decoded from `view` (the view's space) and its pick
+    /// score: fit + joint cost + consensus × disagreement; none when no candidate is valid.
+    fn pick(
+        &self,
+        view: &View,
+        candidates: usize,
+        timing: &mut LearnedTiming,
+    ) -> Result<Option<(f32, Skeleton)>, RigError> {
+        let start = Instant::now();
+        let cloud =
+            PointCloud::sample(&view.mesh, self.points, self.point_seed).ok_or(RigError::NoSurface)?;
+        timing.points += start.elapsed();
+        let (lo, hi) = view.mesh.bounds().ok_or(RigError::EmptyMesh)?;
         let config = &self.rigger.arae_config;
-        let (tokens, network) = self.rigger.skeleton_tokens(&cloud, &self.options);
+        let options = RigOptions { candidates, ..self.options };
+        let (tokens, network) = self.rigger.skeleton_tokens(&cloud, &options);
+        timing.network.shape += network.shape;
+        timing.network.diffusion += network.diffusion;
+        timing.network.decoding += network.decoding;
         let candidates: Vec<Skeleton> = tokens
             .iter()
             .filter_map(|t| detokenize(t, config.vocab(), config.quantizer(), Strictness::Repair).ok())
@@ -140,16 +202,80 @@ impl Learned {
             .map(without_zero_length_bones)
             .collect();
         let disagreement = disagreement(&candidates, self.consensus);
-        let mut best = candidates
+        Ok(candidates
             .into_iter()
             .zip(disagreement)
             .map(|(s, d)| (fit_score(&s, &cloud) + self.joint_cost * s.len() as f32 + self.consensus * d, s))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, s)| s)
-            .ok_or(RigError::Decode)?;
-        pull_inside(&mut best, &local);
-        best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
-        Ok((best, LearnedTiming { points, network }))
+            .min_by(|a, b| a.0.total_cmp(&b.0)))
+    }
+}
+
+/// How far a turned view tilts the mesh ([`view_turns`]), degrees: about the tilt a random pose
+/// gives a model through its root (each axis-angle component up to ±25°, `armo eval --poses`).
+pub const VIEW_TILT_DEGREES: f32 = 25.0;
+
+/// Candidates each view gets when [`Learned::views`] chooses one; the chosen view then gets the
+/// full count (5 views: 5 × 8 + 32 decoded, about 2.25 times the time of one view). With 4, the
+/// pick scores were too noisy to choose by: on the 256 generated tuning models at rest, IoU 53.22
+/// with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
+pub const SCOUT_CANDIDATES: usize = 8;
+
+/// Added to a turned view's score when a view is chosen: most meshes come upright, and a few
+/// candidates' scores are noisy (pick scores are 0.5–2 here, mostly the consensus term). On the
+/// 256 tuning models (seed 0, 5 views), at rest and in one pose: 8 scouts and bias 0.3 gave IoU
+/// 53.13 and 29.38 against one view's 53.22 and 27.45; 4 scouts gave 49.68 / 30.77 without bias
+/// and 52.61 / 29.61 with 0.3 (docs/RESULTS.md).
+pub const VIEW_BIAS: f32 = 0.3;
+
+/// The orientations [`Learned::views`] reads a mesh in: upright first, then tilted by
+/// [`VIEW_TILT_DEGREES`] forward, back (about x) and to either side (about z); model space's y is
+/// up (docs/protocol §1).
+pub fn view_turns() -> impl Iterator<Item = Quat> {
+    let a = VIEW_TILT_DEGREES.to_radians();
+    [
+        Quat::IDENTITY,
+        Quat::from_rotation_x(a),
+        Quat::from_rotation_x(-a),
+        Quat::from_rotation_z(a),
+        Quat::from_rotation_z(-a),
+    ]
+    .into_iter()
+}
+
+/// The largest [`Learned::views`].
+pub const MAX_VIEWS: usize = 5;
+
+/// [`Learned::views`] by default: upright only. More views help tilted and posed meshes but
+/// not upright ones, which most meshes are, and cost more than twice the time.
+pub const DEFAULT_VIEWS: usize = 1;
+
+/// A mesh (model space) as one view reads it: turned by `turn` about the origin, then put back
+/// in model space (its box changes as it turns).
+struct View {
+    turn: Quat,
+    space: Normalization,
+    mesh: Mesh,
+}
+
+impl View {
+    /// The mesh as it is (exactly: no turn, no second normalisation).
+    fn upright(local: &Mesh) -> Self {
+        Self { turn: Quat::IDENTITY, space: Normalization::IDENTITY, mesh: local.clone() }
+    }
+
+    fn turned(local: &Mesh, turn: Quat) -> Self {
+        if turn == Quat::IDENTITY {
+            return Self::upright(local);
+        }
+        let turned: Vec<Vec3> = local.positions.iter().map(|&p| turn * p).collect();
+        let space = armo_core::bounds_of(&turned)
+            .map_or(Normalization::IDENTITY, |(lo, hi)| Normalization::fit_bounds(lo, hi, 2.0));
+        Self { turn, mesh: Mesh::new(space.apply_all(&turned), local.triangles.clone()), space }
+    }
+
+    /// A point of this view's space back in the mesh's model space.
+    fn back(&self, p: Vec3) -> Vec3 {
+        self.turn.inverse() * self.space.invert(p)
     }
 }
 
@@ -322,6 +448,28 @@ mod tests {
             names: vec!["a".into(), "b".into(), "c".into()],
             positions: (0..3).map(|i| Vec3::new(offset, 0.3 * i as f32, 0.0)).collect(),
             parents: vec![None, Some(0), Some(1)],
+        }
+    }
+
+    #[test]
+    fn a_view_reads_the_mesh_turned_in_model_space_and_maps_back() {
+        // A tall tube, off centre: turning it changes its box.
+        let tube = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
+        let local = Mesh::new(Normalization::model_space(&tube).apply_all(&tube.positions), tube.triangles);
+        let turns: Vec<Quat> = view_turns().collect();
+        assert_eq!((turns.len(), turns[0]), (MAX_VIEWS, Quat::IDENTITY));
+        assert_eq!(View::turned(&local, Quat::IDENTITY).mesh.positions, local.positions, "upright: as it is");
+        for &turn in &turns[1..] {
+            // Each turned view tilts the up axis by the view's angle.
+            let tilt = (turn * Vec3::Y).angle_between(Vec3::Y).to_degrees();
+            assert!((tilt - VIEW_TILT_DEGREES).abs() < 1e-3, "{tilt}");
+            let view = View::turned(&local, turn);
+            let (lo, hi) = view.mesh.bounds().unwrap();
+            assert!(((hi - lo).max_element() - 2.0).abs() < 1e-5 && (lo + hi).length() < 1e-5, "model space");
+            assert!(view.mesh.positions.iter().zip(&local.positions).any(|(v, p)| v.distance(*p) > 0.1));
+            for (v, p) in view.mesh.positions.iter().zip(&local.positions) {
+                assert!(view.back(*v).distance(*p) < 1e-5, "{v} maps back to {p}");
+            }
         }
     }
 

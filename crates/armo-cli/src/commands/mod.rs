@@ -112,6 +112,11 @@ pub struct LearnedArgs {
     /// is kept. 1 is fastest; at most 64.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CANDIDATES)]
     candidates: usize,
+    /// Orientations the mesh is read in, 1 to 5: upright, then tilted 25° forward, back, left
+    /// and right. Each gets a few candidates and the one that scores best gets --candidates,
+    /// so a tilted or posed mesh is read turned back; more views cost time.
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_VIEWS)]
+    views: usize,
     /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover
     /// wins, which favours extra joints; higher: fewer joints).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_JOINT_COST)]
@@ -146,6 +151,7 @@ impl LearnedArgs {
             seed: self.seed,
             points: self.points,
             candidates: self.candidates,
+            views: self.views,
             joint_cost: self.joint_cost,
             consensus: self.consensus,
             temperature: self.temperature,

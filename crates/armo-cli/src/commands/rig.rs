@@ -11,7 +11,7 @@ use rayon::prelude::*;
 ///
 /// The skeleton comes from the learned rigger and the model shipped inside armo (1,024 surface
 /// points → a point encoder → autoregressive decoding under the token grammar, paper §4.2; the
-/// shipped model is the direct variant, and --model takes a latent-diffusion one too); 16
+/// shipped model is the direct variant, and --model takes a latent-diffusion one too); 32
 /// skeletons (--candidates) are decoded and the one that fits the mesh best and agrees most with
 /// the others is kept, any joint of it standing in empty space (more than two voxels of a 64-voxel
 /// grid off the mesh) moved onto the mesh. --method geometric uses the
@@ -23,6 +23,7 @@ use rayon::prelude::*;
 ///   armo rig dino.obj --candidates 8 -o dino_quick.glb     (best of 8: faster, a little worse)
 ///   armo rig dino.obj --candidates 1 -o dino_fast.glb      (greedy only: fastest)
 ///   armo rig dino.obj --max-joints 12 -o dino_simple.glb
+///   armo rig crouching.obj --views 5 -o crouching_rigged.glb   (a tilted or posed mesh: slower)
 ///   armo rig dino.obj --method geometric --skinning nearest-bone -o dino_rigid.glb
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
