@@ -215,9 +215,9 @@ impl Learned {
 pub const VIEW_TILT_DEGREES: f32 = 25.0;
 
 /// Candidates each view gets when [`Learned::views`] chooses one; the chosen view then gets the
-/// full count (5 views: 5 × 8 + 32 decoded, about 2.25 times the time of one view). With 4, the
-/// pick scores were too noisy to choose by: on the 256 generated tuning models at rest, IoU 53.22
-/// with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
+/// full count (5 views: 5 × 8 + 32 decoded instead of 32; `armo bench rig`: 1.6 s against 1.1 s
+/// end to end). With 4, the pick scores were too noisy to choose by: on the 256 generated tuning
+/// models at rest, IoU 53.22 with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
 pub const SCOUT_CANDIDATES: usize = 8;
 
 /// Added to a turned view's score when a view is chosen: most meshes come upright, and a few
@@ -246,7 +246,7 @@ pub fn view_turns() -> impl Iterator<Item = Quat> {
 pub const MAX_VIEWS: usize = 5;
 
 /// [`Learned::views`] by default: upright only. More views help tilted and posed meshes but
-/// not upright ones, which most meshes are, and cost more than twice the time.
+/// not upright ones, which most meshes are, and decode 72 skeletons instead of 32.
 pub const DEFAULT_VIEWS: usize = 1;
 
 /// A mesh (model space) as one view reads it: turned by `turn` about the origin, then put back
