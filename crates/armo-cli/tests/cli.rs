@@ -78,7 +78,11 @@ fn every_command_has_help() {
         assert!(out.status.success());
         assert!(text(&out.stdout).contains("Usage"), "{cmd:?}");
     }
-    // The long help's prose names the default candidate count, which clap does not fill in.
+}
+
+#[test]
+fn rig_help_names_the_default_candidate_count() {
+    // The long help's prose names it, and clap does not fill it in.
     let rig = text(&armo(&["rig", "--help"]).stdout).split_whitespace().collect::<Vec<_>>().join(" ");
     let count = armo_skeleton::learned::DEFAULT_CANDIDATES;
     assert!(

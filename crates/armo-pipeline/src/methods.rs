@@ -29,8 +29,9 @@ pub struct SkeletonOptions {
     pub points: Option<usize>,
     /// Latents sampled; the skeleton that fits the mesh best is kept.
     pub candidates: usize,
-    /// Orientations the mesh is read in, the best kept (1: upright only; `Learned::views`).
-    pub views: usize,
+    /// Orientations the mesh is read in, the best-scoring one decoded (1: upright only;
+    /// `Learned::orientations`).
+    pub orientations: usize,
     /// Added to a candidate's fit score per joint when one is picked.
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others when one is picked.
@@ -54,7 +55,7 @@ impl Default for SkeletonOptions {
             seed: 0,
             points: None,
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
-            views: armo_skeleton::learned::DEFAULT_VIEWS,
+            orientations: armo_skeleton::learned::DEFAULT_ORIENTATIONS,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
@@ -80,8 +81,8 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     if !(1..=64).contains(&options.candidates) {
         bail!("--candidates must be between 1 and 64");
     }
-    if !(1..=armo_skeleton::learned::MAX_VIEWS).contains(&options.views) {
-        bail!("--views must be between 1 and {}", armo_skeleton::learned::MAX_VIEWS);
+    if !(1..=armo_skeleton::learned::MAX_ORIENTATIONS).contains(&options.orientations) {
+        bail!("--orientations must be between 1 and {}", armo_skeleton::learned::MAX_ORIENTATIONS);
     }
     if !(0.0..=1.0).contains(&options.joint_cost) {
         bail!("--joint-cost must be between 0 and 1");
@@ -112,7 +113,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.point_seed = options.seed;
     method.points = options.points.unwrap_or(method.points);
     method.options.candidates = options.candidates;
-    method.views = options.views;
+    method.orientations = options.orientations;
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;
     method.options.temperature = options.temperature;

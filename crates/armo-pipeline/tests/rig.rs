@@ -58,11 +58,14 @@ fn the_learned_rigger_is_deterministic_per_seed() {
 }
 
 #[test]
-fn views_rig_the_dino_inside_its_box_and_deterministically() {
+fn orientations_rig_the_dino_inside_its_box_and_deterministically() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/dino.obj");
     let mesh = armo_io::read_model(&path).unwrap().mesh;
     let (lo, hi) = mesh.bounds().unwrap();
-    let options = SkeletonOptions { views: armo_skeleton::learned::MAX_VIEWS, ..SkeletonOptions::default() };
+    let options = SkeletonOptions {
+        orientations: armo_skeleton::learned::MAX_ORIENTATIONS,
+        ..SkeletonOptions::default()
+    };
     let method = skeleton_method("learned", &options).unwrap();
     let skeleton = method.skeleton(&mesh).unwrap();
     assert!(skeleton.validate().is_ok());
@@ -116,8 +119,8 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         SkeletonOptions { min_joints: 7, max_joints: Some(6), ..SkeletonOptions::default() },
         SkeletonOptions { max_joints: Some(1000), ..SkeletonOptions::default() },
         SkeletonOptions { candidates: 0, ..SkeletonOptions::default() },
-        SkeletonOptions { views: 0, ..SkeletonOptions::default() },
-        SkeletonOptions { views: 6, ..SkeletonOptions::default() },
+        SkeletonOptions { orientations: 0, ..SkeletonOptions::default() },
+        SkeletonOptions { orientations: 6, ..SkeletonOptions::default() },
         SkeletonOptions { joint_cost: -0.1, ..SkeletonOptions::default() },
         SkeletonOptions { joint_cost: f32::NAN, ..SkeletonOptions::default() },
         SkeletonOptions { temperature: 0.0, ..SkeletonOptions::default() },

@@ -3,7 +3,7 @@
 //! in the direct variant) → grammar-constrained decoding → detokenised skeleton, back in the mesh's
 //! own space. With several candidates, the skeleton that fits the mesh best by a score that needs
 //! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]).
-//! With several views ([`Learned::views`]) the mesh is also read tilted, and the view whose
+//! With several orientations ([`Learned::orientations`]) the mesh is also read tilted, and the view whose
 //! candidates score best is the one decoded in full: the network reads a shape best in the
 //! orientation it learned. Model folders are read here, with armo-io's reader.
 
@@ -56,10 +56,11 @@ pub struct Learned {
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others ([`DEFAULT_CONSENSUS`]).
     pub consensus: f32,
-    /// Orientations the mesh is read in before the candidates are decoded ([`view_turns`], 1 to
-    /// [`MAX_VIEWS`]; 1: upright only). With more, each gets [`SCOUT_CANDIDATES`] and the one
-    /// whose pick scores best gets the candidates: a tilted mesh is read turned back.
-    pub views: usize,
+    /// Orientations the mesh is read in ([`view_turns`]; 1: upright only, 0 is read as 1 and
+    /// more than [`MAX_ORIENTATIONS`] as that). With more, each view is scored on
+    /// [`SCOUT_CANDIDATES`] candidates and the best-scoring one is decoded with all of them: a
+    /// tilted mesh is read turned back.
+    pub orientations: usize,
 }
 
 impl Learned {
@@ -77,7 +78,7 @@ impl Learned {
             point_seed: 0,
             joint_cost: DEFAULT_JOINT_COST,
             consensus: DEFAULT_CONSENSUS,
-            views: DEFAULT_VIEWS,
+            orientations: DEFAULT_ORIENTATIONS,
         }
     }
 
@@ -129,38 +130,27 @@ impl Learned {
         let space = Normalization::model_space(mesh);
         let local = Mesh::new(space.apply_all(&mesh.positions), mesh.triangles.clone());
         let mut timing = LearnedTiming::default();
-        let view = match self.views {
+        let view = match self.orientations {
             0 | 1 => View::upright(&local),
-            n => self.steadiest_view(&local, n, &mut timing)?,
+            n => self.best_view(&local, n.min(MAX_ORIENTATIONS), &mut timing)?,
         };
-        let (_, mut best) =
-            self.pick(&view, self.options.candidates, &mut timing)?.ok_or(RigError::Decode)?;
-        if view.turn != Quat::IDENTITY {
-            // Back from a turned view's box, a joint may stand beside the mesh's own: into it, as
-            // every candidate is moved into its view's box.
-            let (lo, hi) = local.bounds().ok_or(RigError::EmptyMesh)?;
-            best.positions = best.positions.iter().map(|&p| view.back(p).clamp(lo, hi)).collect();
-            best = without_zero_length_bones(best);
-        }
+        let (_, best) = self.pick(&view, self.options.candidates, &mut timing)?.ok_or(RigError::Decode)?;
+        let mut best = view.skeleton_back(best, &local);
         pull_inside(&mut best, &local);
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
         Ok((best, timing))
     }
 
-    /// The first `count` of [`view_turns`] whose [`SCOUT_CANDIDATES`] candidates give the best
-    /// pick score (a turned view's plus [`VIEW_BIAS`]): the network reads a shape best in the
-    /// orientation it learned, so a tilted mesh is read turned back.
-    fn steadiest_view(
-        &self,
-        local: &Mesh,
-        count: usize,
-        timing: &mut LearnedTiming,
-    ) -> Result<View, RigError> {
+    /// Of the first `count` of [`view_turns`], the one whose [`SCOUT_CANDIDATES`] candidates
+    /// give the best pick score (a turned view's plus [`VIEW_BIAS`]): the network reads a shape
+    /// best in the orientation it learned, so a tilted mesh is read turned back.
+    fn best_view(&self, local: &Mesh, count: usize, timing: &mut LearnedTiming) -> Result<View, RigError> {
+        let scouts = SCOUT_CANDIDATES.min(self.options.candidates);
         let mut best: Option<(f32, View)> = None;
         for turn in view_turns().take(count) {
             let view = View::turned(local, turn);
-            let bias = if turn == Quat::IDENTITY { 0.0 } else { VIEW_BIAS };
-            if let Some((score, _)) = self.pick(&view, SCOUT_CANDIDATES, timing)?
+            let bias = if view.is_turned() { VIEW_BIAS } else { 0.0 };
+            if let Some((score, _)) = self.pick(&view, scouts, timing)?
                 && best.as_ref().is_none_or(|(b, _)| score + bias < *b)
             {
                 best = Some((score + bias, view));
@@ -169,12 +159,14 @@ impl Learned {
         Ok(best.map_or_else(|| View::upright(local), |(_, view)| view))
     }
 
-    /// The best of `candidates` skeletons decoded from `view` (the view's space) and its pick
-    /// score: fit + joint cost + consensus × disagreement; none when no candidate is valid.
+    /// The best of `count` skeletons decoded from `view` (in the view's space) and its pick
+    /// score: fit + joint cost + consensus × disagreement, its distances in the mesh's model
+    /// space (a turned view is scaled to its own box), so views compare; none when no candidate
+    /// is valid.
     fn pick(
         &self,
         view: &View,
-        candidates: usize,
+        count: usize,
         timing: &mut LearnedTiming,
     ) -> Result<Option<(f32, Skeleton)>, RigError> {
         let start = Instant::now();
@@ -183,7 +175,7 @@ impl Learned {
         timing.points += start.elapsed();
         let (lo, hi) = view.mesh.bounds().ok_or(RigError::EmptyMesh)?;
         let config = &self.rigger.arae_config;
-        let options = RigOptions { candidates, ..self.options };
+        let options = RigOptions { candidates: count, ..self.options };
         let (tokens, network) = self.rigger.skeleton_tokens(&cloud, &options);
         timing.network.shape += network.shape;
         timing.network.diffusion += network.diffusion;
@@ -202,10 +194,17 @@ impl Learned {
             .map(without_zero_length_bones)
             .collect();
         let disagreement = disagreement(&candidates, self.consensus);
+        // Upright, the scale is 1 and the score is what it always was, to the bit.
+        let scale = view.space.scale;
         Ok(candidates
             .into_iter()
             .zip(disagreement)
-            .map(|(s, d)| (fit_score(&s, &cloud) + self.joint_cost * s.len() as f32 + self.consensus * d, s))
+            .map(|(s, d)| {
+                let score = fit_score(&s, &cloud) / scale
+                    + self.joint_cost * s.len() as f32
+                    + self.consensus * d / scale;
+                (score, s)
+            })
             .min_by(|a, b| a.0.total_cmp(&b.0)))
     }
 }
@@ -214,7 +213,7 @@ impl Learned {
 /// gives a model through its root (each axis-angle component up to ±25°, `armo eval --poses`).
 pub const VIEW_TILT_DEGREES: f32 = 25.0;
 
-/// Candidates each view gets when [`Learned::views`] chooses one; the chosen view then gets the
+/// Candidates each view gets when [`Learned::orientations`] chooses one; the chosen view then gets the
 /// full count (5 views: 5 × 8 + 32 decoded instead of 32; `armo bench rig`: 1.6 s against 1.1 s
 /// end to end). With 4, the pick scores were too noisy to choose by: on the 256 generated tuning
 /// models at rest, IoU 53.22 with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
@@ -227,7 +226,7 @@ pub const SCOUT_CANDIDATES: usize = 8;
 /// and 52.61 / 29.61 with 0.3 (docs/RESULTS.md).
 pub const VIEW_BIAS: f32 = 0.3;
 
-/// The orientations [`Learned::views`] reads a mesh in: upright first, then tilted by
+/// The orientations [`Learned::orientations`] reads a mesh in: upright first, then tilted by
 /// [`VIEW_TILT_DEGREES`] forward, back (about x) and to either side (about z); model space's y is
 /// up (docs/protocol §1).
 pub fn view_turns() -> impl Iterator<Item = Quat> {
@@ -242,12 +241,13 @@ pub fn view_turns() -> impl Iterator<Item = Quat> {
     .into_iter()
 }
 
-/// The largest [`Learned::views`].
-pub const MAX_VIEWS: usize = 5;
+/// The largest [`Learned::orientations`].
+pub const MAX_ORIENTATIONS: usize = 5;
 
-/// [`Learned::views`] by default: upright only. More views help tilted and posed meshes but
-/// not upright ones, which most meshes are, and decode 72 skeletons instead of 32.
-pub const DEFAULT_VIEWS: usize = 1;
+/// [`Learned::orientations`] by default: upright only. More help tilted and posed meshes but not
+/// upright ones, which most meshes are, and each adds [`SCOUT_CANDIDATES`] decodes (5: 72
+/// skeletons instead of 32).
+pub const DEFAULT_ORIENTATIONS: usize = 1;
 
 /// A mesh (model space) as one view reads it: turned by `turn` about the origin, then put back
 /// in model space (its box changes as it turns).
@@ -273,9 +273,22 @@ impl View {
         Self { turn, mesh: Mesh::new(space.apply_all(&turned), local.triangles.clone()), space }
     }
 
+    fn is_turned(&self) -> bool {
+        self.turn != Quat::IDENTITY
+    }
+
     /// A point of this view's space back in the mesh's model space.
     fn back(&self, p: Vec3) -> Vec3 {
         self.turn.inverse() * self.space.invert(p)
+    }
+
+    /// A skeleton decoded in this view back in the mesh's (`local`, model space) space: turned
+    /// back, moved into the mesh's box (it was in the view's, as every candidate is), a joint
+    /// that lands on its parent merged into it. Upright: as it is.
+    fn skeleton_back(&self, mut skeleton: Skeleton, local: &Mesh) -> Skeleton {
+        let Some((lo, hi)) = local.bounds().filter(|_| self.is_turned()) else { return skeleton };
+        skeleton.positions = skeleton.positions.iter().map(|&p| self.back(p).clamp(lo, hi)).collect();
+        without_zero_length_bones(skeleton)
     }
 }
 
@@ -294,7 +307,7 @@ pub enum ModelError {
 /// Time spent in each stage of the learned rigger.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LearnedTiming {
-    /// Model space and surface sampling.
+    /// Surface sampling (of every view read).
     pub points: Duration,
     pub network: NetworkTiming,
 }
@@ -451,26 +464,70 @@ mod tests {
         }
     }
 
+    /// A tube along +Y with a shorter one beside it at +X, in model space: not symmetric about
+    /// its box's centre, so a turned view's box is off centre and scaled.
+    fn lopsided() -> Mesh {
+        let tube = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
+        let n = tube.positions.len() as u32;
+        let side = tube.positions.iter().map(|&p| Vec3::new(p.x + 0.5, p.y * 0.4, p.z));
+        let positions: Vec<Vec3> = tube.positions.iter().copied().chain(side).collect();
+        let triangles =
+            tube.triangles.iter().copied().chain(tube.triangles.iter().map(|t| t.map(|v| v + n))).collect();
+        Mesh::new(
+            Normalization::model_space(&Mesh::new(positions.clone(), vec![])).apply_all(&positions),
+            triangles,
+        )
+    }
+
     #[test]
     fn a_view_reads_the_mesh_turned_in_model_space_and_maps_back() {
-        // A tall tube, off centre: turning it changes its box.
-        let tube = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
-        let local = Mesh::new(Normalization::model_space(&tube).apply_all(&tube.positions), tube.triangles);
+        let local = lopsided();
         let turns: Vec<Quat> = view_turns().collect();
-        assert_eq!((turns.len(), turns[0]), (MAX_VIEWS, Quat::IDENTITY));
-        assert_eq!(View::turned(&local, Quat::IDENTITY).mesh.positions, local.positions, "upright: as it is");
+        assert_eq!((turns.len(), turns[0]), (MAX_ORIENTATIONS, Quat::IDENTITY));
+        let mut off_centre = false;
         for &turn in &turns[1..] {
             // Each turned view tilts the up axis by the view's angle.
             let tilt = (turn * Vec3::Y).angle_between(Vec3::Y).to_degrees();
             assert!((tilt - VIEW_TILT_DEGREES).abs() < 1e-3, "{tilt}");
             let view = View::turned(&local, turn);
+            assert!(view.is_turned());
             let (lo, hi) = view.mesh.bounds().unwrap();
             assert!(((hi - lo).max_element() - 2.0).abs() < 1e-5 && (lo + hi).length() < 1e-5, "model space");
-            assert!(view.mesh.positions.iter().zip(&local.positions).any(|(v, p)| v.distance(*p) > 0.1));
+            assert!(view.space.scale != 1.0, "{:?}", view.space);
+            off_centre |= view.space.center.length() > 0.01;
             for (v, p) in view.mesh.positions.iter().zip(&local.positions) {
                 assert!(view.back(*v).distance(*p) < 1e-5, "{v} maps back to {p}");
             }
         }
+        assert!(off_centre, "a tilt to the side moves the lopsided mesh's box");
+    }
+
+    #[test]
+    fn a_skeleton_from_a_turned_view_comes_back_inside_the_mesh_box() {
+        let local = lopsided();
+        let (lo, hi) = local.bounds().unwrap();
+        let view = View::turned(&local, view_turns().nth(3).unwrap());
+        // In the view's space: a joint inside the mesh, one on its parent once moved into the
+        // mesh's box (both beyond the box's corner), one at the view's box corner.
+        let inside = Vec3::new(0.0, 0.0, 0.0);
+        let corner = view.space.apply(view.turn * (hi + Vec3::splat(0.3)));
+        let beyond = view.space.apply(view.turn * (hi + Vec3::splat(0.6)));
+        let edge = view.mesh.bounds().unwrap().0;
+        let skeleton = Skeleton {
+            names: (0..4).map(|j| j.to_string()).collect(),
+            positions: vec![inside, corner, beyond, edge],
+            parents: vec![None, Some(0), Some(1), Some(0)],
+        };
+        let back = view.skeleton_back(skeleton.clone(), &local);
+        assert_eq!(back.len(), 3, "the joint on its parent is merged");
+        assert!(back.validate().is_ok());
+        assert!((back.positions[0] - view.back(inside)).length() < 1e-6);
+        assert!((back.positions[1] - hi).length() < 1e-5, "{}", back.positions[1]);
+        for p in &back.positions {
+            assert!(p.cmpge(lo).all() && p.cmple(hi).all(), "{p} outside {lo}..{hi}");
+        }
+        // Upright, a skeleton is left as it is.
+        assert_eq!(View::upright(&local).skeleton_back(skeleton.clone(), &local), skeleton);
     }
 
     #[test]

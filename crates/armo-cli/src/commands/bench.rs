@@ -199,11 +199,11 @@ fn rig(
         }
     }
     println!(
-        "armo rig ({} rigger, {} candidate(s), {} view(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
+        "armo rig ({} rigger, {} candidate(s), {} orientation(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
          → {joints} joints, {} threads, median of {} runs:",
         method.rigger().variant(),
         options.candidates,
-        options.views,
+        options.orientations,
         options.steps,
         skinning.name(),
         mesh.triangles.len(),

@@ -112,11 +112,12 @@ pub struct LearnedArgs {
     /// is kept. 1 is fastest; at most 64.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CANDIDATES)]
     candidates: usize,
-    /// Orientations the mesh is read in, 1 to 5: upright, then tilted 25° forward, back, left
-    /// and right. Each gets a few candidates and the one that scores best gets --candidates,
-    /// so a tilted or posed mesh is read turned back; more views cost time.
-    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_VIEWS)]
-    views: usize,
+    /// Orientations the mesh is read in, 1 to 5: upright (1, the default, reads only that), then
+    /// tilted 25° forward, back, left and right. With more than 1, each orientation is scored on
+    /// 8 candidates and the best-scoring one is decoded with --candidates, so a tilted or posed
+    /// mesh is read turned back; each extra orientation adds 8 decodes.
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_ORIENTATIONS)]
+    orientations: usize,
     /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover
     /// wins, which favours extra joints; higher: fewer joints).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_JOINT_COST)]
@@ -151,7 +152,7 @@ impl LearnedArgs {
             seed: self.seed,
             points: self.points,
             candidates: self.candidates,
-            views: self.views,
+            orientations: self.orientations,
             joint_cost: self.joint_cost,
             consensus: self.consensus,
             temperature: self.temperature,

@@ -14,7 +14,8 @@ use rayon::prelude::*;
 /// shipped model is the direct variant, and --model takes a latent-diffusion one too); 32
 /// skeletons (--candidates) are decoded and the one that fits the mesh best and agrees most with
 /// the others is kept, any joint of it standing in empty space (more than two voxels of a 64-voxel
-/// grid off the mesh) moved onto the mesh. --method geometric uses the
+/// grid off the mesh) moved onto the mesh; --orientations also reads the mesh tilted and
+/// decodes the orientation that scores best. --method geometric uses the
 /// geometric baseline instead. The same input and --seed always give the same rig.
 ///
 /// Examples:
@@ -23,7 +24,7 @@ use rayon::prelude::*;
 ///   armo rig dino.obj --candidates 8 -o dino_quick.glb     (best of 8: faster, a little worse)
 ///   armo rig dino.obj --candidates 1 -o dino_fast.glb      (greedy only: fastest)
 ///   armo rig dino.obj --max-joints 12 -o dino_simple.glb
-///   armo rig crouching.obj --views 5 -o crouching_rigged.glb   (a tilted or posed mesh: slower)
+///   armo rig dino.obj --orientations 5 -o dino_o5.glb  (also read tilted: for a tilted or posed mesh)
 ///   armo rig dino.obj --method geometric --skinning nearest-bone -o dino_rigid.glb
 #[derive(clap::Args)]
 #[command(verbatim_doc_comment)]
