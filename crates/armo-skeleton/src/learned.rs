@@ -214,7 +214,7 @@ impl Learned {
 pub const VIEW_TILT_DEGREES: f32 = 25.0;
 
 /// Candidates each view gets when [`Learned::orientations`] chooses one; the chosen view then gets the
-/// full count (5 views: 5 × 8 + 32 decoded instead of 32; `armo bench rig`: 1.6 s against 1.1 s
+/// full count (5 views: 5 × 8 + 32 decoded instead of 32; `armo bench rig`: 1.5 s against 1.1 s
 /// end to end). With 4, the pick scores were too noisy to choose by: on the 256 generated tuning
 /// models at rest, IoU 53.22 with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
 pub const SCOUT_CANDIDATES: usize = 8;
