@@ -267,10 +267,11 @@ impl View {
         if turn == Quat::IDENTITY {
             return Self::upright(local);
         }
-        let turned: Vec<Vec3> = local.positions.iter().map(|&p| turn * p).collect();
-        let space = armo_core::bounds_of(&turned)
-            .map_or(Normalization::IDENTITY, |(lo, hi)| Normalization::fit_bounds(lo, hi, 2.0));
-        Self { turn, mesh: Mesh::new(space.apply_all(&turned), local.triangles.clone()), space }
+        let mut mesh =
+            Mesh::new(local.positions.iter().map(|&p| turn * p).collect(), local.triangles.clone());
+        let space = Normalization::model_space(&mesh);
+        mesh.positions = space.apply_all(&mesh.positions);
+        Self { turn, space, mesh }
     }
 
     fn is_turned(&self) -> bool {
