@@ -123,7 +123,14 @@ pub fn choose(
 /// Decodes each latent of `latent` `[B, M, C]` into coordinate tokens (no BOS, no EOS).
 pub fn decode(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions) -> Vec<Vec<u32>> {
     match options.search {
-        Search::Sample => sample(model, latent, vocab, options),
+        Search::Sample => {
+            // Row i draws from its own generator, seeded `seed ^ i`.
+            let rows = latent.dims()[0];
+            let samplings: Vec<Sampling> = (0..rows)
+                .map(|i| Sampling { seed: options.sampling.seed ^ i as u64, ..options.sampling })
+                .collect();
+            sample(model, latent, vocab, options, &samplings)
+        }
         Search::Beam { width, pick } => {
             let beams = beam_search(model, latent.clone(), vocab, options, width);
             match pick {
@@ -137,15 +144,34 @@ pub fn decode(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOpt
     }
 }
 
-fn sample(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions) -> Vec<Vec<u32>> {
+/// Decodes each latent of `latent` `[B, M, C]` as [`decode`] does with [`Search::Sample`], row i
+/// with `samplings[i]` (its `seed` seeds that row's generator as it is): greedy and sampled
+/// sequences in one batch, so no sequence waits for another batch to finish.
+pub fn decode_rows(
+    model: &ArAe,
+    latent: Tensor<3>,
+    vocab: Vocab,
+    options: &DecodeOptions,
+    samplings: &[Sampling],
+) -> Vec<Vec<u32>> {
+    assert_eq!(latent.dims()[0], samplings.len(), "one sampling per latent");
+    sample(model, latent, vocab, options, samplings)
+}
+
+fn sample(
+    model: &ArAe,
+    latent: Tensor<3>,
+    vocab: Vocab,
+    options: &DecodeOptions,
+    samplings: &[Sampling],
+) -> Vec<Vec<u32>> {
     let [b, _, _] = latent.dims();
     let device = latent.device();
     let positions = model.max_positions();
     let max_joints = options.max_joints.min((positions - 1) / TOKENS_PER_JOINT);
     let mut grammars: Vec<Grammar> =
         (0..b).map(|_| Grammar::with_joint_range(vocab, options.min_joints, max_joints)).collect();
-    let mut rngs: Vec<StdRng> =
-        (0..b).map(|i| StdRng::seed_from_u64(options.sampling.seed ^ i as u64)).collect();
+    let mut rngs: Vec<StdRng> = samplings.iter().map(|s| StdRng::seed_from_u64(s.seed)).collect();
     // The sequences still decoding, by their row in the batch: a finished one leaves the batch
     // (and the cache), so the others do not carry it to the end of the longest.
     let mut live: Vec<usize> = (0..b).collect();
@@ -163,9 +189,9 @@ fn sample(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions
             let picked = if full {
                 None
             } else if options.constrained {
-                choose(logits, |t| g.allows(t), &options.sampling, &mut rngs[i])
+                choose(logits, |t| g.allows(t), &samplings[i], &mut rngs[i])
             } else {
-                choose(logits, |_| true, &options.sampling, &mut rngs[i])
+                choose(logits, |_| true, &samplings[i], &mut rngs[i])
             };
             if let Some(t) = picked.filter(|&t| t != vocab.eos() && t != vocab.pad() && t != vocab.bos()) {
                 if options.constrained {

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 pub use arae::ArAe;
 pub use batch::{Batch, Example};
 pub use config::{ArAeConfig, DenoiserConfig, DirectConfig};
-pub use decode::{DecodeOptions, Pick, Sampling, Search, decode, reconstruct};
+pub use decode::{DecodeOptions, Pick, Sampling, Search, decode, decode_rows, reconstruct};
 pub use diffusion::{Denoiser, DiffusionBatch, LatentStats, SamplerOptions, Schedule};
 pub use direct::DirectRigger;
 pub use optim::{AdamW, AdamWSettings};

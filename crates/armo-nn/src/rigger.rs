@@ -10,11 +10,11 @@
 
 use std::time::{Duration, Instant};
 
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::Deserialize;
 
 use crate::config::{ArAeConfig, DenoiserConfig, DirectConfig};
-use crate::decode::{DecodeOptions, Sampling, decode};
+use crate::decode::{DecodeOptions, Sampling, decode, decode_rows};
 use crate::diffusion::{Denoiser, LatentStats, SamplerOptions, Schedule, sample};
 use crate::direct::DirectRigger;
 use crate::points::{PointCloud, point_batch};
@@ -150,24 +150,35 @@ impl Rigger {
         }
     }
 
-    /// Skeleton token sequences (coordinates only) for `cloud`, a shape in model space (any
-    /// number of points; the model trained with [`Rigger::points`]): one per candidate (a latent
-    /// drawn by diffusion; the direct variant samples its tokens instead, greedily for the first
-    /// candidate); and how long each stage took.
+    /// Skeleton token sequences (coordinates only) for `clouds`, samplings of one shape's surface
+    /// in model space (any number of points each, one number for all; the model trained with
+    /// [`Rigger::points`]): `options.candidates` in all, shared out among the clouds in turn
+    /// ([`candidates_per_cloud`]), the first clouds' first; and how long each stage took. Each
+    /// candidate is a latent drawn by diffusion; the direct variant samples its tokens instead,
+    /// greedily for the first candidate of each cloud. With one cloud these are the candidates
+    /// of before, to the bit. `clouds` holds at least one.
     pub fn skeleton_tokens(
         &self,
-        cloud: &PointCloud,
+        clouds: &[&PointCloud],
         options: &RigOptions,
     ) -> (Vec<Vec<u32>>, NetworkTiming) {
+        assert!(!clouds.is_empty(), "a shape is read from at least one point cloud");
         let start = Instant::now();
         let device = Device::flex();
-        let k = options.candidates.max(1);
-        let points = point_batch(&[cloud], self.point_bands, &device);
+        let shares = candidates_per_cloud(options.candidates.max(1), clouds.len());
+        let points = point_batch(&clouds[..shares.len()], self.point_bands, &device);
         let vocab = self.arae_config.vocab();
+        // Row i of the encoder's batch, repeated as often as `counts` says.
+        let rows = |counts: &[usize]| -> Tensor<1, Int> {
+            let rows: Vec<i64> =
+                counts.iter().enumerate().flat_map(|(i, &n)| std::iter::repeat_n(i as i64, n)).collect();
+            let n = rows.len();
+            Tensor::from_data(TensorData::new(rows, [n]), &device)
+        };
         match &self.network {
             Network::Diffusion(parts) => {
                 let DiffusionParts { arae, denoiser, config, stats, schedule } = parts.as_ref();
-                let shape = denoiser.shape_tokens(points).repeat_dim(0, k);
+                let shape = denoiser.shape_tokens(points).select(0, rows(&shares));
                 let encoded = Instant::now();
                 let latent = sample(
                     denoiser,
@@ -192,19 +203,28 @@ impl Rigger {
                 let latent = direct.latent(points);
                 let latent = Tensor::<3>::from_data(latent.into_data(), &device);
                 let encoded = Instant::now();
-                let mut out = decode(&direct.arae, latent.clone(), vocab, &options.decode);
-                if k > 1 {
-                    // The other candidates are sampled, in one batch (each row draws from its
-                    // own generator).
-                    let sampling = Sampling {
-                        temperature: options.temperature,
-                        top_k: 0,
-                        top_p: 0.95,
-                        seed: options.sampler.seed,
-                    };
-                    let decode_options = DecodeOptions { sampling, ..options.decode };
-                    out.extend(decode(&direct.arae, latent.repeat_dim(0, k - 1), vocab, &decode_options));
-                }
+                // Each cloud's greedy skeleton, then each cloud's sampled ones (the j-th of those
+                // seeded `seed ^ j`, as `decode` seeds a batch), all in one batch: no sequence
+                // waits for another batch to end. Sequences decode as they would alone.
+                let sampled: Vec<usize> = shares.iter().map(|n| n - 1).collect();
+                let sampling = Sampling {
+                    temperature: options.temperature,
+                    top_k: 0,
+                    top_p: 0.95,
+                    seed: options.sampler.seed,
+                };
+                let samplings: Vec<Sampling> = std::iter::repeat_n(Sampling::GREEDY, shares.len())
+                    .chain(
+                        (0..sampled.iter().sum::<usize>())
+                            .map(|j| Sampling { seed: sampling.seed ^ j as u64, ..sampling }),
+                    )
+                    .collect();
+                let latents = if sampled.iter().sum::<usize>() == 0 {
+                    latent
+                } else {
+                    Tensor::cat(vec![latent.clone(), latent.select(0, rows(&sampled))], 0)
+                };
+                let out = decode_rows(&direct.arae, latents, vocab, &options.decode, &samplings);
                 let timing = NetworkTiming {
                     shape: encoded - start,
                     diffusion: Duration::ZERO,
@@ -213,5 +233,27 @@ impl Rigger {
                 (out, timing)
             }
         }
+    }
+}
+
+/// How many of `candidates` each of `clouds` point clouds gives: as evenly as they share, the
+/// first clouds one more; a cloud that would give none is left out (the list is shorter).
+pub fn candidates_per_cloud(candidates: usize, clouds: usize) -> Vec<usize> {
+    let clouds = clouds.clamp(1, candidates.max(1));
+    (0..clouds).map(|i| candidates / clouds + usize::from(i < candidates % clouds)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn candidates_are_shared_evenly_among_clouds_the_first_ones_first() {
+        assert_eq!(candidates_per_cloud(32, 4), [8, 8, 8, 8]);
+        assert_eq!(candidates_per_cloud(10, 4), [3, 3, 2, 2]);
+        assert_eq!(candidates_per_cloud(32, 1), [32]);
+        // A cloud with no candidate to give is left out; at least one cloud gives one.
+        assert_eq!(candidates_per_cloud(2, 4), [1, 1]);
+        assert_eq!(candidates_per_cloud(1, 0), [1]);
     }
 }

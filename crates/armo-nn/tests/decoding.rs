@@ -2,7 +2,7 @@
 //! model (random weights, random latents, sampling at temperature 1); and the grammar admits
 //! every real token sequence.
 
-use armo_nn::decode::{DecodeOptions, Pick, Sampling, Search, beam_search, decode};
+use armo_nn::decode::{DecodeOptions, Pick, Sampling, Search, beam_search, decode, decode_rows};
 use armo_nn::{ArAe, ArAeConfig, Example, ORDERING};
 use armo_synth::{Category, SynthConfig, generate_skeleton};
 use armo_tokens::{Grammar, Strictness, TOKENS_PER_JOINT, detokenize};
@@ -67,6 +67,32 @@ fn each_sequence_of_a_batch_decodes_as_it_would_alone() {
         let alone = decode(&model, latent.clone().narrow(0, i, 1), config.vocab(), &options(99 ^ i as u64));
         assert_eq!(&alone[0], tokens, "sequence {i}");
     }
+}
+
+#[test]
+fn greedy_and_sampled_rows_of_one_batch_decode_as_they_would_alone() {
+    // The rigger decodes each point cloud's greedy skeleton and the sampled ones in one batch.
+    let (config, model, latent) = tiny_model_and_latents(11, 5, 3.0);
+    let options = DecodeOptions::greedy(12);
+    let sampled = |seed| Sampling { temperature: 1.0, top_k: 0, top_p: 0.95, seed };
+    let samplings = [Sampling::GREEDY, Sampling::GREEDY, sampled(5), sampled(6), sampled(7)];
+    let batch = decode_rows(&model, latent.clone(), config.vocab(), &options, &samplings);
+    assert_eq!(batch.len(), 5);
+    for (i, (tokens, sampling)) in batch.iter().zip(&samplings).enumerate() {
+        // `decode` seeds a batch's row 0 with its sampling's seed as it is.
+        let alone = DecodeOptions { sampling: *sampling, ..options };
+        assert_eq!(
+            &decode(&model, latent.clone().narrow(0, i, 1), config.vocab(), &alone)[0],
+            tokens,
+            "row {i}"
+        );
+    }
+    // Each sampled row differs from what greedy decoding gives its latent somewhere: the rows'
+    // own samplings were used, not the batch's options.
+    let changed = (2..5)
+        .filter(|&i| decode(&model, latent.clone().narrow(0, i, 1), config.vocab(), &options)[0] != batch[i])
+        .count();
+    assert!(changed > 0, "temperature 1 changed none of three sequences");
 }
 
 #[test]

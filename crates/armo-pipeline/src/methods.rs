@@ -32,6 +32,8 @@ pub struct SkeletonOptions {
     /// Orientations the mesh is read in, the best-scoring one decoded (1: upright only;
     /// `Learned::orientations`).
     pub orientations: usize,
+    /// Point clouds the candidates are shared among (`Learned::clouds`).
+    pub clouds: usize,
     /// Added to a candidate's fit score per joint when one is picked.
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others when one is picked.
@@ -56,6 +58,7 @@ impl Default for SkeletonOptions {
             points: None,
             candidates: armo_skeleton::learned::DEFAULT_CANDIDATES,
             orientations: armo_skeleton::learned::DEFAULT_ORIENTATIONS,
+            clouds: armo_skeleton::learned::DEFAULT_CLOUDS,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
@@ -83,6 +86,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     }
     if !(1..=armo_skeleton::learned::MAX_ORIENTATIONS).contains(&options.orientations) {
         bail!("--orientations must be between 1 and {}", armo_skeleton::learned::MAX_ORIENTATIONS);
+    }
+    if !(1..=armo_skeleton::learned::MAX_CLOUDS).contains(&options.clouds) {
+        bail!("--clouds must be between 1 and {}", armo_skeleton::learned::MAX_CLOUDS);
     }
     if !(0.0..=1.0).contains(&options.joint_cost) {
         bail!("--joint-cost must be between 0 and 1");
@@ -114,6 +120,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.points = options.points.unwrap_or(method.points);
     method.options.candidates = options.candidates;
     method.orientations = options.orientations;
+    method.clouds = options.clouds;
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;
     method.options.temperature = options.temperature;

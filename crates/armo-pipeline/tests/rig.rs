@@ -121,6 +121,8 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         SkeletonOptions { candidates: 0, ..SkeletonOptions::default() },
         SkeletonOptions { orientations: 0, ..SkeletonOptions::default() },
         SkeletonOptions { orientations: 6, ..SkeletonOptions::default() },
+        SkeletonOptions { clouds: 0, ..SkeletonOptions::default() },
+        SkeletonOptions { clouds: armo_skeleton::learned::MAX_CLOUDS + 1, ..SkeletonOptions::default() },
         SkeletonOptions { joint_cost: -0.1, ..SkeletonOptions::default() },
         SkeletonOptions { joint_cost: f32::NAN, ..SkeletonOptions::default() },
         SkeletonOptions { temperature: 0.0, ..SkeletonOptions::default() },

@@ -2,7 +2,8 @@
 //! surface points → shape tokens → a skeleton latent (by DDIM, or straight from the point encoder
 //! in the direct variant) → grammar-constrained decoding → detokenised skeleton, back in the mesh's
 //! own space. With several candidates, the skeleton that fits the mesh best by a score that needs
-//! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]).
+//! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]);
+//! the candidates come from several samplings of the surface ([`Learned::clouds`]).
 //! With several orientations ([`Learned::orientations`]) the mesh is also read tilted, and the view whose
 //! candidates score best is the one decoded in full: the network reads a shape best in the
 //! orientation it learned. Model folders are read here, with armo-io's reader.
@@ -40,6 +41,25 @@ pub const DEFAULT_JOINT_COST: f32 = 0.002;
 /// 53.29, 52.82; CD-J2J 5.61, 5.36, 5.16, 5.06, 5.09, 5.05, 5.07).
 pub const DEFAULT_CONSENSUS: f32 = 4.0;
 
+/// Point clouds the candidates are shared among by default ([`Learned::clouds`]). One sample of
+/// 1,024 surface points decides a lot: one seed's IoU on the real test split ranged from 20.8 to
+/// 31.4. Chosen on the two generated tuning sets over seeds 0–2 (32 candidates): 1, 4 and 8
+/// clouds gave IoU 53.84, 55.40, 55.61 and CD-J2J 4.55, 4.41, 4.49 on the 256 set; 4 against 1
+/// on the 512 set 55.84 against 55.05; 4 beat 1 on every figure of both (docs/RESULTS.md). 8 was
+/// no better in the distances, so 4.
+pub const DEFAULT_CLOUDS: usize = 4;
+
+/// The most point clouds `armo rig --clouds` takes: one per candidate is the limit that means
+/// anything, and past a few the greedy skeletons crowd out the sampled ones.
+pub const MAX_CLOUDS: usize = 16;
+
+/// The seed of point cloud `i` of a pick: cloud 0 is `--seed`'s own, so one cloud samples what
+/// it always did; the others are mixed (a golden-ratio step) so neighbouring seeds' clouds do
+/// not coincide.
+fn cloud_seed(seed: u64, i: usize) -> u64 {
+    seed ^ 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64)
+}
+
 /// A loaded rigger and how it samples.
 pub struct Learned {
     rigger: Rigger,
@@ -61,6 +81,11 @@ pub struct Learned {
     /// [`SCOUT_CANDIDATES`] candidates and the best-scoring one is decoded with all of them: a
     /// tilted mesh is read turned back.
     pub orientations: usize,
+    /// Samplings of the surface the candidates are shared among ([`DEFAULT_CLOUDS`]; 0 is read
+    /// as 1, more than the candidates as that many): each cloud is encoded on its own and gives
+    /// its greedy skeleton and sampled ones, so the pick sees what several readings of the
+    /// surface agree on rather than one sample's accidents.
+    pub clouds: usize,
 }
 
 impl Learned {
@@ -79,6 +104,7 @@ impl Learned {
             joint_cost: DEFAULT_JOINT_COST,
             consensus: DEFAULT_CONSENSUS,
             orientations: DEFAULT_ORIENTATIONS,
+            clouds: DEFAULT_CLOUDS,
         }
     }
 
@@ -170,13 +196,16 @@ impl Learned {
         timing: &mut LearnedTiming,
     ) -> Result<Option<(f32, Skeleton)>, RigError> {
         let start = Instant::now();
-        let cloud =
-            PointCloud::sample(&view.mesh, self.points, self.point_seed).ok_or(RigError::NoSurface)?;
+        // A cloud with no candidate to give is not sampled.
+        let clouds = (0..self.clouds.clamp(1, count.max(1)))
+            .map(|i| PointCloud::sample(&view.mesh, self.points, cloud_seed(self.point_seed, i)))
+            .collect::<Option<Vec<_>>>()
+            .ok_or(RigError::NoSurface)?;
         timing.points += start.elapsed();
         let (lo, hi) = view.mesh.bounds().ok_or(RigError::EmptyMesh)?;
         let config = &self.rigger.arae_config;
         let options = RigOptions { candidates: count, ..self.options };
-        let (tokens, network) = self.rigger.skeleton_tokens(&cloud, &options);
+        let (tokens, network) = self.rigger.skeleton_tokens(&clouds.iter().collect::<Vec<_>>(), &options);
         timing.network.shape += network.shape;
         timing.network.diffusion += network.diffusion;
         timing.network.decoding += network.decoding;
@@ -200,7 +229,8 @@ impl Learned {
             .into_iter()
             .zip(disagreement)
             .map(|(s, d)| {
-                let score = fit_score(&s, &cloud) / scale
+                // Every candidate is scored on the first cloud, so scores compare.
+                let score = fit_score(&s, &clouds[0]) / scale
                     + self.joint_cost * s.len() as f32
                     + self.consensus * d / scale;
                 (score, s)
@@ -478,6 +508,32 @@ mod tests {
             Normalization::model_space(&Mesh::new(positions.clone(), vec![])).apply_all(&positions),
             triangles,
         )
+    }
+
+    #[test]
+    fn each_cloud_of_a_pick_gives_its_own_greedy_skeleton_and_a_share_of_the_rest() {
+        let learned = Learned::shipped().unwrap();
+        let mesh = lopsided();
+        let clouds: Vec<PointCloud> =
+            (0..3).map(|i| PointCloud::sample(&mesh, 256, cloud_seed(7, i)).unwrap()).collect();
+        assert_eq!(clouds[0], PointCloud::sample(&mesh, 256, 7).unwrap(), "cloud 0 is the seed's own");
+        assert_ne!(clouds[1], clouds[2]);
+        let tokens = |clouds: &[&PointCloud], candidates| {
+            let options = RigOptions { candidates, ..learned.options };
+            learned.rigger().skeleton_tokens(clouds, &options).0
+        };
+        let all = tokens(&[&clouds[0], &clouds[1], &clouds[2]], 7);
+        assert_eq!(all.len(), 7);
+        // Greedy skeletons first, one per cloud, each what that cloud alone decodes to: the
+        // batch keeps its rows apart.
+        for (i, cloud) in clouds.iter().enumerate() {
+            assert_eq!(all[i], tokens(&[cloud], 1)[0], "cloud {i}");
+        }
+        assert!(all[0] != all[1] || all[1] != all[2], "the clouds read alike, so this checks nothing");
+        // One cloud is the single-cloud pick: its greedy skeleton, then the sampled ones.
+        let alone = tokens(&[&clouds[0]], 4);
+        assert_eq!(alone.len(), 4);
+        assert_eq!(alone[0], all[0]);
     }
 
     #[test]

@@ -199,11 +199,12 @@ fn rig(
         }
     }
     println!(
-        "armo rig ({} rigger, {} candidate(s), {} orientation(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
+        "armo rig ({} rigger, {} candidate(s), {} orientation(s), {} point cloud(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
          → {joints} joints, {} threads, median of {} runs:",
         method.rigger().variant(),
         options.candidates,
         options.orientations,
+        options.clouds,
         options.steps,
         skinning.name(),
         mesh.triangles.len(),

@@ -118,6 +118,12 @@ pub struct LearnedArgs {
     /// mesh is read turned back; each extra orientation adds 8 decodes.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_ORIENTATIONS)]
     orientations: usize,
+    /// Point clouds (samplings of the surface) the candidates are shared among, 1 to 16: each
+    /// cloud is read on its own and gives a greedy skeleton and sampled ones, so the pick keeps
+    /// what several readings agree on rather than one sample's accidents. Costs little: the
+    /// same number of skeletons is decoded.
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CLOUDS)]
+    clouds: usize,
     /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover
     /// wins, which favours extra joints; higher: fewer joints).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_JOINT_COST)]
@@ -153,6 +159,7 @@ impl LearnedArgs {
             points: self.points,
             candidates: self.candidates,
             orientations: self.orientations,
+            clouds: self.clouds,
             joint_cost: self.joint_cost,
             consensus: self.consensus,
             temperature: self.temperature,
