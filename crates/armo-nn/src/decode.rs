@@ -146,7 +146,8 @@ pub fn decode(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOpt
 
 /// Decodes each latent of `latent` `[B, M, C]` as [`decode`] does with [`Search::Sample`], row i
 /// with `samplings[i]` (its `seed` seeds that row's generator as it is): greedy and sampled
-/// sequences in one batch, so no sequence waits for another batch to finish.
+/// sequences in one batch, so no sequence waits for another batch to finish. `options.search`
+/// and `options.sampling` are not used.
 pub fn decode_rows(
     model: &ArAe,
     latent: Tensor<3>,
@@ -155,6 +156,7 @@ pub fn decode_rows(
     samplings: &[Sampling],
 ) -> Vec<Vec<u32>> {
     assert_eq!(latent.dims()[0], samplings.len(), "one sampling per latent");
+    debug_assert!(matches!(options.search, Search::Sample), "decode_rows samples; it does not search beams");
     sample(model, latent, vocab, options, samplings)
 }
 

@@ -43,8 +43,8 @@ pub struct RigOptions {
     /// Latents drawn (each decoded into one candidate skeleton).
     pub candidates: usize,
     pub decode: DecodeOptions,
-    /// Sampling temperature of the direct variant's candidates after the first, greedy one
-    /// ([`CANDIDATE_TEMPERATURE`]); the diffusion variant's candidates differ by their latents.
+    /// Sampling temperature of the direct variant's candidates after each point cloud's greedy
+    /// one ([`CANDIDATE_TEMPERATURE`]); the diffusion variant's candidates differ by their latents.
     pub temperature: f32,
 }
 
@@ -154,8 +154,9 @@ impl Rigger {
     /// in model space (any number of points each, one number for all; the model trained with
     /// [`Rigger::points`]): `options.candidates` in all, shared out among the clouds in turn
     /// ([`candidates_per_cloud`]), the first clouds' first; and how long each stage took. Each
-    /// candidate is a latent drawn by diffusion; the direct variant samples its tokens instead,
-    /// greedily for the first candidate of each cloud. With one cloud these are the candidates
+    /// candidate is a latent drawn by diffusion (in cloud order); the direct variant samples its
+    /// tokens instead: each cloud's greedy sequence first, then the sampled ones cloud by cloud.
+    /// `options.decode.search` is not used (candidates are drawn token by token). With one cloud these are the candidates
     /// of before, to the bit. `clouds` holds at least one.
     pub fn skeleton_tokens(
         &self,

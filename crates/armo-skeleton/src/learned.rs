@@ -247,6 +247,8 @@ pub const VIEW_TILT_DEGREES: f32 = 25.0;
 /// full count (5 views: 5 × 8 + 32 decoded instead of 32; `armo bench rig`: 1.5 s against 1.1 s
 /// end to end). With 4, the pick scores were too noisy to choose by: on the 256 generated tuning
 /// models at rest, IoU 53.22 with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
+/// Chosen with one point cloud: with [`DEFAULT_CLOUDS`] the 8 are shared among the clouds too,
+/// which is unmeasured.
 pub const SCOUT_CANDIDATES: usize = 8;
 
 /// Added to a turned view's score when a view is chosen: most meshes come upright, and a few
@@ -530,10 +532,12 @@ mod tests {
             assert_eq!(all[i], tokens(&[cloud], 1)[0], "cloud {i}");
         }
         assert!(all[0] != all[1] || all[1] != all[2], "the clouds read alike, so this checks nothing");
-        // One cloud is the single-cloud pick: its greedy skeleton, then the sampled ones.
-        let alone = tokens(&[&clouds[0]], 4);
-        assert_eq!(alone.len(), 4);
+        // Then the sampled ones, cloud by cloud (shares 3, 2, 2): cloud 0's two come first, drawn
+        // as a single-cloud pick of 3 draws them.
+        let alone = tokens(&[&clouds[0]], 3);
+        assert_eq!(alone.len(), 3);
         assert_eq!(alone[0], all[0]);
+        assert_eq!(alone[1..], all[3..5]);
     }
 
     #[test]
