@@ -129,7 +129,7 @@ pub fn decode(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOpt
             let samplings: Vec<Sampling> = (0..rows)
                 .map(|i| Sampling { seed: options.sampling.seed ^ i as u64, ..options.sampling })
                 .collect();
-            sample(model, latent, vocab, options, &samplings)
+            decode_rows(model, latent, vocab, options, &samplings)
         }
         Search::Beam { width, pick } => {
             let beams = beam_search(model, latent.clone(), vocab, options, width);
@@ -157,16 +157,6 @@ pub fn decode_rows(
 ) -> Vec<Vec<u32>> {
     assert_eq!(latent.dims()[0], samplings.len(), "one sampling per latent");
     debug_assert!(matches!(options.search, Search::Sample), "decode_rows samples; it does not search beams");
-    sample(model, latent, vocab, options, samplings)
-}
-
-fn sample(
-    model: &ArAe,
-    latent: Tensor<3>,
-    vocab: Vocab,
-    options: &DecodeOptions,
-    samplings: &[Sampling],
-) -> Vec<Vec<u32>> {
     let [b, _, _] = latent.dims();
     let device = latent.device();
     let positions = model.max_positions();

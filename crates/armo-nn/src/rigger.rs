@@ -208,6 +208,7 @@ impl Rigger {
                 // seeded `seed ^ j`, as `decode` seeds a batch), all in one batch: no sequence
                 // waits for another batch to end. Sequences decode as they would alone.
                 let sampled: Vec<usize> = shares.iter().map(|n| n - 1).collect();
+                let sampled_rows: usize = sampled.iter().sum();
                 let sampling = Sampling {
                     temperature: options.temperature,
                     top_k: 0,
@@ -215,12 +216,9 @@ impl Rigger {
                     seed: options.sampler.seed,
                 };
                 let samplings: Vec<Sampling> = std::iter::repeat_n(Sampling::GREEDY, shares.len())
-                    .chain(
-                        (0..sampled.iter().sum::<usize>())
-                            .map(|j| Sampling { seed: sampling.seed ^ j as u64, ..sampling }),
-                    )
+                    .chain((0..sampled_rows).map(|j| Sampling { seed: sampling.seed ^ j as u64, ..sampling }))
                     .collect();
-                let latents = if sampled.iter().sum::<usize>() == 0 {
+                let latents = if sampled_rows == 0 {
                     latent
                 } else {
                     Tensor::cat(vec![latent.clone(), latent.select(0, rows(&sampled))], 0)

@@ -197,7 +197,7 @@ impl Learned {
     ) -> Result<Option<(f32, Skeleton)>, RigError> {
         let start = Instant::now();
         // A cloud with no candidate to give is not sampled.
-        let clouds = (0..self.clouds.clamp(1, count.max(1)))
+        let clouds = (0..armo_nn::rigger::candidates_per_cloud(count, self.clouds).len())
             .map(|i| PointCloud::sample(&view.mesh, self.points, cloud_seed(self.point_seed, i)))
             .collect::<Option<Vec<_>>>()
             .ok_or(RigError::NoSurface)?;
