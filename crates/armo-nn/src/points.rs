@@ -31,6 +31,14 @@ impl PointCloud {
         })
     }
 
+    /// The points of `clouds` in order, one cloud: several samplings of a surface read together.
+    pub fn merged(clouds: &[PointCloud]) -> Self {
+        Self {
+            positions: clouds.iter().flat_map(|c| c.positions.iter().copied()).collect(),
+            normals: clouds.iter().flat_map(|c| c.normals.iter().copied()).collect(),
+        }
+    }
+
     /// Left–right mirror (x → −x), as the skeleton's mirror augmentation does.
     pub fn mirrored(mut self) -> Self {
         for p in self.positions.iter_mut().chain(self.normals.iter_mut()) {
@@ -114,5 +122,20 @@ impl PointEncoder {
             h = block.forward(h, false);
         }
         self.norm.forward(h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merged_clouds_keep_every_point_with_its_normal_in_order() {
+        let cloud =
+            |x: f32| PointCloud { positions: vec![Vec3::new(x, 0.0, 0.0)], normals: vec![Vec3::Y * x] };
+        let merged = PointCloud::merged(&[cloud(1.0), cloud(2.0), cloud(3.0)]);
+        assert_eq!(merged.positions, [1.0, 2.0, 3.0].map(|x| Vec3::new(x, 0.0, 0.0)));
+        assert_eq!(merged.normals, [1.0, 2.0, 3.0].map(|x| Vec3::Y * x));
+        assert_eq!(PointCloud::merged(&[cloud(1.0)]), cloud(1.0), "one cloud is itself");
     }
 }

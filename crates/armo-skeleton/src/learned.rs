@@ -84,7 +84,8 @@ pub struct Learned {
     /// Samplings of the surface the candidates are shared among ([`DEFAULT_CLOUDS`]; 0 is read
     /// as 1, more than the candidates as that many): each cloud is encoded on its own and gives
     /// its greedy skeleton and sampled ones, so the pick sees what several readings of the
-    /// surface agree on rather than one sample's accidents.
+    /// surface agree on rather than one sample's accidents. Every candidate is scored on all
+    /// the clouds' points together.
     pub clouds: usize,
 }
 
@@ -223,14 +224,16 @@ impl Learned {
             .map(without_zero_length_bones)
             .collect();
         let disagreement = disagreement(&candidates, self.consensus);
+        // Scored on all the clouds together: a denser reading of the surface, on which no
+        // cloud's candidates are favoured by their own sample's accidents.
+        let surface = PointCloud::merged(&clouds);
         // Upright, the scale is 1 and the score is what it always was, to the bit.
         let scale = view.space.scale;
         Ok(candidates
             .into_iter()
             .zip(disagreement)
             .map(|(s, d)| {
-                // Every candidate is scored on the first cloud, so scores compare.
-                let score = fit_score(&s, &clouds[0]) / scale
+                let score = fit_score(&s, &surface) / scale
                     + self.joint_cost * s.len() as f32
                     + self.consensus * d / scale;
                 (score, s)

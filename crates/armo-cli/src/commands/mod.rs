@@ -119,9 +119,10 @@ pub struct LearnedArgs {
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_ORIENTATIONS)]
     orientations: usize,
     /// Point clouds (samplings of the surface) the candidates are shared among, 1 to 16: each
-    /// cloud is read on its own and gives a greedy skeleton and sampled ones, so the pick keeps
-    /// what several readings agree on rather than one sample's accidents. The same number of
-    /// skeletons is decoded, though other readings can give longer ones.
+    /// cloud is read on its own and gives a greedy skeleton and sampled ones, all scored on every
+    /// cloud's points, so the pick keeps what several readings agree on rather than one sample's
+    /// accidents. The same number of skeletons is decoded, though other readings can give longer
+    /// ones.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CLOUDS)]
     clouds: usize,
     /// What each joint adds to a candidate's fit score (model-space units; 0: the best cover
