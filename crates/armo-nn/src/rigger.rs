@@ -63,6 +63,15 @@ pub struct NetworkTiming {
     pub decoding: Duration,
 }
 
+/// Several calls' times, stage by stage (a rig with several views calls the network once each).
+impl std::ops::AddAssign for NetworkTiming {
+    fn add_assign(&mut self, other: Self) {
+        self.shape += other.shape;
+        self.diffusion += other.diffusion;
+        self.decoding += other.decoding;
+    }
+}
+
 /// A loaded learned rigger (CPU, no autodiff).
 pub struct Rigger {
     network: Network,

@@ -162,9 +162,11 @@ impl Learned {
             n => self.best_view(&local, n.min(MAX_ORIENTATIONS), &mut timing)?,
         };
         let (_, best) = self.pick(&view, self.options.candidates, &mut timing)?.ok_or(RigError::Decode)?;
+        let placing = Instant::now();
         let mut best = view.skeleton_back(best, &local);
         pull_inside(&mut best, &local);
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
+        timing.pick += placing.elapsed();
         Ok((best, timing))
     }
 
@@ -207,9 +209,8 @@ impl Learned {
         let config = &self.rigger.arae_config;
         let options = RigOptions { candidates: count, ..self.options };
         let (tokens, network) = self.rigger.skeleton_tokens(&clouds.iter().collect::<Vec<_>>(), &options);
-        timing.network.shape += network.shape;
-        timing.network.diffusion += network.diffusion;
-        timing.network.decoding += network.decoding;
+        timing.network += network;
+        let picking = Instant::now();
         let candidates: Vec<Skeleton> = tokens
             .iter()
             .filter_map(|t| detokenize(t, config.vocab(), config.quantizer(), Strictness::Repair).ok())
@@ -229,7 +230,7 @@ impl Learned {
         let surface = PointCloud::merged(&clouds);
         // Upright, the scale is 1 and the score is what it always was, to the bit.
         let scale = view.space.scale;
-        Ok(candidates
+        let best = candidates
             .into_iter()
             .zip(disagreement)
             .map(|(s, d)| {
@@ -238,7 +239,9 @@ impl Learned {
                     + self.consensus * d / scale;
                 (score, s)
             })
-            .min_by(|a, b| a.0.total_cmp(&b.0)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        timing.pick += picking.elapsed();
+        Ok(best)
     }
 }
 
@@ -346,6 +349,9 @@ pub struct LearnedTiming {
     /// Surface sampling (of every view read).
     pub points: Duration,
     pub network: NetworkTiming,
+    /// Everything after the network: the candidates detokenised, scored and picked (of every view
+    /// read), and the pick put back in the mesh and pulled inside it.
+    pub pick: Duration,
 }
 
 impl SkeletonMethod for Learned {
