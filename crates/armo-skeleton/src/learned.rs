@@ -253,8 +253,8 @@ pub const VIEW_TILT_DEGREES: f32 = 25.0;
 /// full count (5 views: 5 × 8 + 32 decoded instead of 32; `armo bench rig`: 1.5 s against 1.1 s
 /// end to end). With 4, the pick scores were too noisy to choose by: on the 256 generated tuning
 /// models at rest, IoU 53.22 with one view fell to 49.68 (seed 0; docs/RESULTS.md, session 16).
-/// Chosen with one point cloud: with [`DEFAULT_CLOUDS`] the 8 are shared among the clouds too,
-/// which is unmeasured.
+/// Chosen with one point cloud: with [`DEFAULT_CLOUDS`] the 8 are shared among the clouds too
+/// (2 each), a count not retuned; 5 views still beat one in a pose there (session 18).
 pub const SCOUT_CANDIDATES: usize = 8;
 
 /// Added to a turned view's score when a view is chosen: most meshes come upright, and a few

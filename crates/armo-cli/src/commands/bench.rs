@@ -54,7 +54,7 @@ enum What {
         json: Option<std::path::PathBuf>,
     },
     /// End-to-end latency of `armo rig` per stage (surface points, shape encoder, diffusion,
-    /// decoding, skinning, GLB write) on a synthetic star-shaped creature, peak memory, and the
+    /// decoding, pick, skinning, GLB write) on a synthetic star-shaped creature, peak memory, and the
     /// denoiser's training throughput.
     Rig {
         #[arg(long, default_value_t = 20_000)]
