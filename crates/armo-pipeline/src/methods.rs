@@ -38,6 +38,8 @@ pub struct SkeletonOptions {
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others when one is picked.
     pub consensus: f32,
+    /// Radius within which the picked skeleton's joints are averaged with the others' (0: off).
+    pub refine: f32,
     /// Sampling temperature of the candidates after the first (direct models).
     pub temperature: f32,
     /// DDIM steps.
@@ -61,6 +63,7 @@ impl Default for SkeletonOptions {
             clouds: armo_skeleton::learned::DEFAULT_CLOUDS,
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
+            refine: armo_skeleton::learned::DEFAULT_REFINE_RADIUS,
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
             steps: sampler.steps,
             guidance: sampler.guidance,
@@ -96,6 +99,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     if !(0.0..=10.0).contains(&options.consensus) {
         bail!("--consensus must be between 0 and 10");
     }
+    if !(0.0..=0.5).contains(&options.refine) {
+        bail!("--refine must be between 0 and 0.5");
+    }
     if !(options.temperature > 0.0 && options.temperature <= 2.0) {
         bail!("--temperature must be above 0 and at most 2");
     }
@@ -123,6 +129,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.clouds = options.clouds;
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;
+    method.refine_radius = options.refine;
     method.options.temperature = options.temperature;
     method.options.sampler =
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };

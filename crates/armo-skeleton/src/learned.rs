@@ -3,7 +3,8 @@
 //! in the direct variant) → grammar-constrained decoding → detokenised skeleton, back in the mesh's
 //! own space. With several candidates, the skeleton that fits the mesh best by a score that needs
 //! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]);
-//! the candidates come from several samplings of the surface ([`Learned::clouds`]).
+//! the candidates come from several samplings of the surface ([`Learned::clouds`]), and each
+//! joint of the one kept is averaged with the others' matching joints ([`DEFAULT_REFINE_RADIUS`]).
 //! With several orientations ([`Learned::orientations`]) the mesh is also read tilted, and the view whose
 //! candidates score best is the one decoded in full: the network reads a shape best in the
 //! orientation it learned. Model folders are read here, with armo-io's reader.
@@ -41,6 +42,14 @@ pub const DEFAULT_JOINT_COST: f32 = 0.002;
 /// 53.29, 52.82; CD-J2J 5.61, 5.36, 5.16, 5.06, 5.09, 5.05, 5.07).
 pub const DEFAULT_CONSENSUS: f32 = 4.0;
 
+/// Radius (model space) within which each joint of the picked skeleton is averaged with the
+/// other candidates' joints that match it ([`refined`]; 0: the pick as decoded). A sampled
+/// skeleton's joints jitter about where the samples agree a joint sits; averaging them out was
+/// better on every figure of both generated tuning sets (seeds 0–2, 32 candidates, 4 clouds; IoU /
+/// CD-J2J): off 55.57 / 4.40 and 55.90 / 4.47, 0.05 56.43 / 4.26, 0.1 57.31 / 4.16 and 57.66 / 4.24,
+/// 0.2 57.33 / 4.14 and 57.78 / 4.21, 0.3 57.16 / 4.14 (docs/RESULTS.md, session 20).
+pub const DEFAULT_REFINE_RADIUS: f32 = 0.2;
+
 /// Point clouds the candidates are shared among by default ([`Learned::clouds`]). One sample of
 /// 1,024 surface points decides a lot: one seed's IoU on the real test split ranged from 20.8 to
 /// 31.4. Chosen on the two generated tuning sets over seeds 0–2 (32 candidates): 1, 4 and 8
@@ -76,6 +85,9 @@ pub struct Learned {
     pub joint_cost: f32,
     /// Weight of a candidate's disagreement with the others ([`DEFAULT_CONSENSUS`]).
     pub consensus: f32,
+    /// Radius within which the pick's joints are averaged with the other candidates'
+    /// ([`DEFAULT_REFINE_RADIUS`]).
+    pub refine_radius: f32,
     /// Orientations the mesh is read in ([`view_turns`]; 1: upright only, 0 is read as 1 and
     /// more than [`MAX_ORIENTATIONS`] as that). With more, each view is scored on
     /// [`SCOUT_CANDIDATES`] candidates and the best-scoring one is decoded with all of them: a
@@ -104,6 +116,7 @@ impl Learned {
             point_seed: 0,
             joint_cost: DEFAULT_JOINT_COST,
             consensus: DEFAULT_CONSENSUS,
+            refine_radius: DEFAULT_REFINE_RADIUS,
             orientations: DEFAULT_ORIENTATIONS,
             clouds: DEFAULT_CLOUDS,
         }
@@ -230,16 +243,16 @@ impl Learned {
         let surface = PointCloud::merged(&clouds);
         // Upright, the scale is 1 and the score is what it always was, to the bit.
         let scale = view.space.scale;
-        let best = candidates
-            .into_iter()
+        let scores: Vec<f32> = candidates
+            .iter()
             .zip(disagreement)
             .map(|(s, d)| {
-                let score = fit_score(&s, &surface) / scale
-                    + self.joint_cost * s.len() as f32
-                    + self.consensus * d / scale;
-                (score, s)
+                fit_score(s, &surface) / scale + self.joint_cost * s.len() as f32 + self.consensus * d / scale
             })
-            .min_by(|a, b| a.0.total_cmp(&b.0));
+            .collect();
+        let best = (0..candidates.len())
+            .min_by(|&a, &b| scores[a].total_cmp(&scores[b]))
+            .map(|i| (scores[i], refined(&candidates, i, self.refine_radius * scale)));
         timing.pick += picking.elapsed();
         Ok(best)
     }
@@ -362,6 +375,37 @@ impl SkeletonMethod for Learned {
     fn skeleton(&self, mesh: &Mesh) -> Result<Skeleton, RigError> {
         self.skeleton_timed(mesh).map(|(skeleton, _)| skeleton)
     }
+}
+
+/// Candidate `pick` with each joint moved to the mean of its own position and those of the
+/// other candidates' joints that are its mutual nearest within `radius`: the samples' shared
+/// reading of where a joint sits, with one sample's jitter averaged out.
+fn refined(candidates: &[Skeleton], pick: usize, radius: f32) -> Skeleton {
+    let mut best = candidates[pick].clone();
+    if radius <= 0.0 {
+        return best;
+    }
+    let nearest = |points: &[Vec3], p: Vec3| {
+        (0..points.len())
+            .min_by(|&a, &b| points[a].distance_squared(p).total_cmp(&points[b].distance_squared(p)))
+    };
+    let own = &candidates[pick].positions;
+    let mut sums: Vec<(Vec3, f32)> = own.iter().map(|&p| (p, 1.0)).collect();
+    for (c, other) in candidates.iter().enumerate() {
+        if c == pick {
+            continue;
+        }
+        for (j, &p) in own.iter().enumerate() {
+            let Some(k) = nearest(&other.positions, p) else { continue };
+            let q = other.positions[k];
+            if q.distance(p) < radius && nearest(own, q) == Some(j) {
+                sums[j].0 += q;
+                sums[j].1 += 1.0;
+            }
+        }
+    }
+    best.positions = sums.iter().map(|&(sum, n)| sum / n).collect();
+    without_zero_length_bones(best)
 }
 
 /// Each candidate's mean CD-J2J (model space) to the other candidates; all 0 when `weight` is 0
@@ -679,5 +723,20 @@ mod tests {
         // Off, or with nothing to compare with, it costs nothing.
         assert_eq!(disagreement(&candidates, 0.0), vec![0.0; 3]);
         assert_eq!(disagreement(&candidates[..1], 1.0), vec![0.0]);
+    }
+
+    #[test]
+    fn a_refined_joint_moves_to_the_mean_of_its_matches_within_the_radius() {
+        let mut near = chain(0.1);
+        near.positions[2].x = 0.5; // too far from the pick's joint c to count
+        let candidates = [chain(0.0), near, chain(0.05)];
+        let moved = refined(&candidates, 0, 0.2);
+        let expected = [Vec3::new(0.05, 0.0, 0.0), Vec3::new(0.05, 0.3, 0.0), Vec3::new(0.025, 0.6, 0.0)];
+        for (got, want) in moved.positions.iter().zip(expected) {
+            assert!(got.distance(want) < 1e-6, "{got} against {want}");
+        }
+        assert_eq!((moved.names, moved.parents), (chain(0.0).names, chain(0.0).parents));
+        // Off, the pick is as decoded.
+        assert_eq!(refined(&candidates, 0, 0.0), chain(0.0));
     }
 }

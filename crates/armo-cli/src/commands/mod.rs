@@ -133,6 +133,10 @@ pub struct LearnedArgs {
     /// to them) in the pick: the skeleton the samples agree on wins more often (0: fit alone).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_CONSENSUS)]
     consensus: f32,
+    /// Radius (model space, where the mesh's longest side is 2) within which the picked
+    /// skeleton's joints are averaged with the other candidates' matching joints (0: off).
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_REFINE_RADIUS)]
+    refine: f32,
     /// Sampling temperature of the candidates after the first, greedy one (direct models such
     /// as the shipped one; above 0, at most 2): higher gives more varied candidates.
     #[arg(long, default_value_t = armo_nn::CANDIDATE_TEMPERATURE)]
@@ -163,6 +167,7 @@ impl LearnedArgs {
             clouds: self.clouds,
             joint_cost: self.joint_cost,
             consensus: self.consensus,
+            refine: self.refine,
             temperature: self.temperature,
             steps: self.steps,
             guidance: self.guidance,
