@@ -13,6 +13,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use armo_core::{Mesh, Normalization, Quat, Skeleton, Vec3};
+use armo_geom::nearest_point;
 use armo_geom::segment::segment_distance;
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
 use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};
@@ -385,10 +386,6 @@ fn refined(candidates: &[Skeleton], pick: usize, radius: f32) -> Skeleton {
     if radius <= 0.0 {
         return best;
     }
-    let nearest = |points: &[Vec3], p: Vec3| {
-        (0..points.len())
-            .min_by(|&a, &b| points[a].distance_squared(p).total_cmp(&points[b].distance_squared(p)))
-    };
     let own = &candidates[pick].positions;
     let mut sums: Vec<(Vec3, f32)> = own.iter().map(|&p| (p, 1.0)).collect();
     for (c, other) in candidates.iter().enumerate() {
@@ -396,9 +393,9 @@ fn refined(candidates: &[Skeleton], pick: usize, radius: f32) -> Skeleton {
             continue;
         }
         for (j, &p) in own.iter().enumerate() {
-            let Some(k) = nearest(&other.positions, p) else { continue };
+            let Some(k) = nearest_point(p, &other.positions) else { continue };
             let q = other.positions[k];
-            if q.distance(p) < radius && nearest(own, q) == Some(j) {
+            if q.distance(p) < radius && nearest_point(q, own) == Some(j) {
                 sums[j].0 += q;
                 sums[j].1 += 1.0;
             }

@@ -1,0 +1,22 @@
+//! Queries on small point sets, brute force: a skeleton's joints, where a tree would cost more
+//! than it saves.
+
+use armo_core::Vec3;
+
+/// Index of the point of `points` nearest `p` (the first of equals); `None` when there is none.
+pub fn nearest_point(p: Vec3, points: &[Vec3]) -> Option<usize> {
+    (0..points.len()).min_by(|&a, &b| points[a].distance_squared(p).total_cmp(&points[b].distance_squared(p)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_nearest_point_is_found_and_an_empty_set_has_none() {
+        let points = [Vec3::ZERO, Vec3::X, Vec3::new(2.0, 0.0, 0.0)];
+        assert_eq!(nearest_point(Vec3::new(1.4, 0.3, 0.0), &points), Some(1));
+        assert_eq!(nearest_point(Vec3::new(-5.0, 0.0, 0.0), &points), Some(0));
+        assert_eq!(nearest_point(Vec3::ZERO, &[]), None);
+    }
+}
