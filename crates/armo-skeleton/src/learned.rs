@@ -175,7 +175,9 @@ impl Learned {
             0 | 1 => View::upright(&local),
             n => self.best_view(&local, n.min(MAX_ORIENTATIONS), &mut timing)?,
         };
-        let (_, best) = self.pick(&view, self.options.candidates, &mut timing)?.ok_or(RigError::Decode)?;
+        let (_, best) = self
+            .pick(&view, self.options.candidates, self.refine_radius, &mut timing)?
+            .ok_or(RigError::Decode)?;
         let placing = Instant::now();
         let mut best = view.skeleton_back(best, &local);
         pull_inside(&mut best, &local);
@@ -193,7 +195,8 @@ impl Learned {
         for turn in view_turns().take(count) {
             let view = View::turned(local, turn);
             let bias = if view.is_turned() { VIEW_BIAS } else { 0.0 };
-            if let Some((score, _)) = self.pick(&view, scouts, timing)?
+            // Only the score is used, so the scouts' pick is not refined.
+            if let Some((score, _)) = self.pick(&view, scouts, 0.0, timing)?
                 && best.as_ref().is_none_or(|(b, _)| score + bias < *b)
             {
                 best = Some((score + bias, view));
@@ -205,11 +208,12 @@ impl Learned {
     /// The best of `count` skeletons decoded from `view` (in the view's space) and its pick
     /// score: fit + joint cost + consensus × disagreement, its distances in the mesh's model
     /// space (a turned view is scaled to its own box), so views compare; none when no candidate
-    /// is valid.
+    /// is valid. The skeleton is [`refined`] within `refine_radius` (model space).
     fn pick(
         &self,
         view: &View,
         count: usize,
+        refine_radius: f32,
         timing: &mut LearnedTiming,
     ) -> Result<Option<(f32, Skeleton)>, RigError> {
         let start = Instant::now();
@@ -253,7 +257,7 @@ impl Learned {
             .collect();
         let best = (0..candidates.len())
             .min_by(|&a, &b| scores[a].total_cmp(&scores[b]))
-            .map(|i| (scores[i], refined(&candidates, i, self.refine_radius * scale)));
+            .map(|i| (scores[i], refined(&candidates, i, refine_radius * scale)));
         timing.pick += picking.elapsed();
         Ok(best)
     }
