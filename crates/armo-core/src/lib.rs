@@ -1,7 +1,8 @@
 //! armo-core owns the data types every other armo crate speaks: [`Mesh`], [`Skeleton`], sparse
 //! [`Skin`] weights and the [`Model`] that bundles them, the deforming [`MeshSequence`] that
 //! motion transfer reads, their validation with typed errors, the coordinate-space transforms of
-//! docs/protocol §1, and plain statistics about them ([`summary`]).
+//! docs/protocol §1, plain statistics about them ([`summary`]), and the nearest of a few points
+//! ([`nearest_point`]: a skeleton's joints, which the rigger and the glTF writer both query).
 //!
 //! Nothing here does I/O; file formats live in `armo-io`.
 
@@ -10,6 +11,7 @@ mod appearance;
 pub mod lbs;
 mod mesh;
 mod model;
+mod points;
 mod sequence;
 mod skeleton;
 mod skin;
@@ -24,6 +26,7 @@ pub use glam::Vec3;
 pub use glam::{Quat, Vec2, Vec4};
 pub use mesh::{Mesh, MeshError, MeshGroup, bounds_of};
 pub use model::{LabelledModel, Model, ModelError, Rig};
+pub use points::nearest_point;
 pub use sequence::{MeshSequence, SequenceError};
 pub use skeleton::{Skeleton, SkeletonError};
 pub use skin::{Influence, MAX_GLTF_INFLUENCES, Skin, SkinError, WEIGHT_SUM_TOLERANCE, top_k_of};

@@ -2,12 +2,10 @@
 //! [`SurfaceQuery`] (BVH ray casts and closest points, via `parry3d`), [`VoxelGrid`] (solid
 //! voxelisation that tolerates open, intersecting and multi-part meshes) and [`geodesic`]
 //! distances through a grid's solid voxels, closest points on [`segment`]s, and area-weighted
-//! surface points with normals ([`sample_surface`], what the learned rigger's point encoder reads),
-//! and the nearest of a few points ([`nearest_point`]).
+//! surface points with normals ([`sample_surface`], what the learned rigger's point encoder reads).
 
 mod bucket_queue;
 pub mod geodesic;
-mod points;
 mod sampling;
 pub mod segment;
 mod surface;
@@ -15,7 +13,6 @@ mod tri_box;
 mod voxel;
 
 pub use bucket_queue::BucketQueue;
-pub use points::nearest_point;
 pub use sampling::{SurfacePoint, sample_surface};
 pub use surface::SurfaceQuery;
 pub use voxel::{Cell, VoxelGrid};

@@ -12,8 +12,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use armo_core::{Mesh, Normalization, Quat, Skeleton, Vec3};
-use armo_geom::nearest_point;
+use armo_core::{Mesh, Normalization, Quat, Skeleton, Vec3, nearest_point};
 use armo_geom::segment::segment_distance;
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
 use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};

@@ -348,7 +348,8 @@ fn skin_attributes(b: &mut BinBuilder, mesh: &armo_core::Mesh, rig: &Rig) -> Res
     for (v, list) in rig.skin.influences.iter().enumerate() {
         let mut top = top_k_of(list, MAX_GLTF_INFLUENCES);
         if top.is_empty() {
-            top.push(Influence { joint: nearest_joint(mesh.positions[v], &skeleton.positions), weight: 1.0 });
+            let joint = armo_core::nearest_point(mesh.positions[v], &skeleton.positions).unwrap_or(0) as u32;
+            top.push(Influence { joint, weight: 1.0 });
         }
         let slots = gltf_weights(&top);
         for (joint, _) in slots {
@@ -511,10 +512,4 @@ fn gltf_weights(top: &[Influence]) -> [(u32, f32); 4] {
     let rest: f32 = slots[1..].iter().map(|s| s.1).sum();
     slots[0].1 = 1.0 - rest;
     slots
-}
-
-fn nearest_joint(p: Vec3, joints: &[Vec3]) -> u32 {
-    (0..joints.len())
-        .min_by(|&a, &b| joints[a].distance_squared(p).total_cmp(&joints[b].distance_squared(p)))
-        .unwrap_or(0) as u32
 }

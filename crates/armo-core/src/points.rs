@@ -1,7 +1,7 @@
 //! Queries on small point sets, brute force: a skeleton's joints, where a tree would cost more
 //! than it saves.
 
-use armo_core::Vec3;
+use glam::Vec3;
 
 /// Index of the point of `points` nearest `p` (the first of equals); `None` when there is none.
 pub fn nearest_point(p: Vec3, points: &[Vec3]) -> Option<usize> {
