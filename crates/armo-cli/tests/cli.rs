@@ -288,6 +288,58 @@ fn train_a_tiny_rigger_then_rig_a_file_and_a_folder_with_it() {
     assert!(!not_model.exists());
 }
 
+/// A tiny direct-variant rig run config: `rereads` further reads of the points, 2 steps, from
+/// `init_from` when given.
+fn tiny_direct(arae: &Path, rereads: usize, init_from: Option<&Path>) -> String {
+    let init = init_from.map_or(String::new(), |p| format!(r#", "init_from": {p:?}"#));
+    format!(
+        r#"{{
+  "model": {{ "points": 64, "point_bands": 2, "d_model": 16, "heads": 2, "point_layers": 1,
+             "point_rereads": {rereads}, "mlp_ratio": 2, "latent_loss": 1.0 }},
+  "arae": {arae:?},
+  "data": {{ "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24,
+            "mirror_probability": 0.5, "stats_examples": 8, "synth_resolution": [16, 20] }},
+  "train": {{ "seed": 1, "steps": 2, "batch_size": 4, "learning_rate": 0.003, "warmup_steps": 1,
+             "min_learning_rate": 0.0001, "weight_decay": 0.01, "beta1": 0.9, "beta2": 0.99,
+             "clip_norm": 1.0, "log_every": 1, "validate_every": 2, "checkpoint_every": 2,
+             "validation_skeletons": 2, "parallel_shards": 2{init} }}
+}}"#
+    )
+}
+
+#[test]
+fn a_direct_rigger_grows_rereads_from_a_trained_one_and_rigs() {
+    let dir = tempfile::tempdir().unwrap();
+    let arae = tiny_arae(dir.path());
+    let train = |name: &str, config: String| {
+        let path = dir.path().join(format!("{name}.json"));
+        std::fs::write(&path, config).unwrap();
+        let run = dir.path().join(name);
+        let out = armo(&["train", "rig", "--config", path.to_str().unwrap(), "--out", run.to_str().unwrap()]);
+        (run, out)
+    };
+    let (small, out) = train("small", tiny_direct(&arae, 0, None));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let (grown, out) = train("grown", tiny_direct(&arae, 2, Some(&small)));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let mesh = example("dino.obj");
+    let rigged = dir.path().join("dino.glb");
+    let out = armo(&[
+        "rig",
+        mesh.to_str().unwrap(),
+        "--model",
+        grown.to_str().unwrap(),
+        "-o",
+        rigged.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(rigged.is_file());
+    // A run that is not a smaller direct rigger is no start: here the grown one into fewer rereads.
+    let (_, out) = train("shrunk", tiny_direct(&arae, 1, Some(&grown)));
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("does not fit"), "{}", text(&out.stderr));
+}
+
 #[test]
 fn rig_a_file_into_a_glb_that_reads_back() {
     let dir = tempfile::tempdir().unwrap();

@@ -175,6 +175,11 @@ pub struct DirectConfig {
     pub heads: usize,
     /// Self-attention layers over the shape tokens (as many tokens as the ArAE's latent has).
     pub point_layers: usize,
+    /// Further reads of the points after the first (each a cross-attention from the shape
+    /// tokens, then `point_layers` self-attention layers). A run can grow them onto a trained
+    /// encoder with fewer (`train.init_from`): they start as the identity.
+    #[serde(default)]
+    pub point_rereads: usize,
     pub mlp_ratio: usize,
     /// Weight of an auxiliary loss: the squared distance (per latent coordinate, normalised by the
     /// latent statistics) between the predicted prefix and the frozen ArAE's latent of the true
@@ -197,6 +202,7 @@ impl DirectConfig {
             ("points", self.points, 1 << 16),
             ("point_bands", self.point_bands, 16),
             ("point_layers", self.point_layers, 64),
+            ("point_rereads", self.point_rereads, 16),
             ("mlp_ratio", self.mlp_ratio, 16),
         ])
     }

@@ -93,6 +93,14 @@ impl Mlp {
     }
 }
 
+/// `linear` with every weight and bias zero: a residual branch that ends in it adds nothing.
+fn zeroed(linear: Linear) -> Linear {
+    Linear {
+        weight: linear.weight.map(|w| w.zeros_like()),
+        bias: linear.bias.map(|b| b.map(|b| b.zeros_like())),
+    }
+}
+
 /// Pre-LayerNorm transformer block: `x + attn(ln(x))`, then `x + mlp(ln(x))`.
 #[derive(Module, Debug)]
 pub struct Block {
@@ -116,6 +124,15 @@ impl Block {
         let h = self.norm_attention.forward(x.clone());
         let x = x + self.attention.forward(h.clone(), h, None, causal);
         x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
+    }
+
+    /// The block with its residual branches ending in zeros: it passes its input through
+    /// unchanged until training moves those weights, so it can be added to a trained network
+    /// without changing what the network computes.
+    pub fn silenced(mut self) -> Self {
+        self.attention.output = zeroed(self.attention.output);
+        self.mlp.down = zeroed(self.mlp.down);
+        self
     }
 
     pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<(Tensor<4>, Tensor<4>)>) -> Tensor<3> {
@@ -144,6 +161,13 @@ impl CrossBlock {
             norm_mlp: LayerNormConfig::new(d_model).init(device),
             mlp: Mlp::new(d_model, mlp_ratio * d_model, device),
         }
+    }
+
+    /// As [`Block::silenced`]: the identity until trained.
+    pub fn silenced(mut self) -> Self {
+        self.attention.output = zeroed(self.attention.output);
+        self.mlp.down = zeroed(self.mlp.down);
+        self
     }
 
     pub fn forward(&self, x: Tensor<3>, context: Tensor<3>, mask: Option<Tensor<4, Bool>>) -> Tensor<3> {

@@ -82,14 +82,23 @@ pub fn point_batch(clouds: &[&PointCloud], bands: usize, device: &Device) -> Ten
 }
 
 /// Learnable queries cross-attending to point features, then self-attending: `[B, N, F]` →
-/// shape tokens `[B, Q, D]`.
+/// shape tokens `[B, Q, D]`; then, with rereads, the tokens attend to the points again (a
+/// perceiver's iterated read: what the first look found tells the next where to look).
 #[derive(Module, Debug)]
 pub struct PointEncoder {
     embedding: Linear,
     queries: Param<Tensor<2>>,
     cross: CrossBlock,
     blocks: Vec<Block>,
+    rereads: Vec<Reread>,
     norm: LayerNorm,
+}
+
+/// One more look at the points: cross-attention from the shape tokens, then self-attention.
+#[derive(Module, Debug)]
+struct Reread {
+    cross: CrossBlock,
+    blocks: Vec<Block>,
 }
 
 impl PointEncoder {
@@ -108,8 +117,36 @@ impl PointEncoder {
             queries: small.init([tokens, d], device),
             cross: CrossBlock::new(d, heads, mlp_ratio, device),
             blocks: (0..layers).map(|_| Block::new(d, heads, mlp_ratio, device)).collect(),
+            rereads: Vec::new(),
             norm: LayerNormConfig::new(d).init(device),
         }
+    }
+
+    /// The encoder with `count` rereads after its first read, each with as many self-attention
+    /// layers as the first.
+    pub fn with_rereads(mut self, count: usize, heads: usize, mlp_ratio: usize, device: &Device) -> Self {
+        let [_, d] = self.queries.dims();
+        let layers = self.blocks.len();
+        self.rereads = (0..count)
+            .map(|_| Reread {
+                cross: CrossBlock::new(d, heads, mlp_ratio, device),
+                blocks: (0..layers).map(|_| Block::new(d, heads, mlp_ratio, device)).collect(),
+            })
+            .collect();
+        self
+    }
+
+    /// The encoder with its rereads [silenced](Block::silenced): it computes what the encoder
+    /// without them does, so rereads can be grown onto a trained encoder.
+    pub fn with_silent_rereads(mut self) -> Self {
+        self.rereads = std::mem::take(&mut self.rereads)
+            .into_iter()
+            .map(|r| Reread {
+                cross: r.cross.silenced(),
+                blocks: r.blocks.into_iter().map(Block::silenced).collect(),
+            })
+            .collect();
+        self
     }
 
     pub fn forward(&self, features: Tensor<3>) -> Tensor<3> {
@@ -117,9 +154,15 @@ impl PointEncoder {
         let [q, d] = self.queries.dims();
         let points = self.embedding.forward(features);
         let queries = self.queries.val().reshape([1, q, d]).repeat_dim(0, b);
-        let mut h = self.cross.forward(queries, points, None);
+        let mut h = self.cross.forward(queries, points.clone(), None);
         for block in &self.blocks {
             h = block.forward(h, false);
+        }
+        for reread in &self.rereads {
+            h = reread.cross.forward(h, points.clone(), None);
+            for block in &reread.blocks {
+                h = block.forward(h, false);
+            }
         }
         self.norm.forward(h)
     }

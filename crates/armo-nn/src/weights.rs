@@ -29,16 +29,38 @@ pub fn load_module<M: Module + ModuleSnapshot>(model: M, path: &Path) -> Result<
 
 /// As [`load_module`], from the file's bytes; `name` says where they came from in errors.
 pub fn load_module_bytes<M: Module + ModuleSnapshot>(
-    mut model: M,
+    model: M,
     bytes: Vec<u8>,
     name: &str,
 ) -> Result<M, NetworkError> {
-    let mut store = SafetensorsStore::from_bytes(Some(bytes));
+    load_module_lacking(model, bytes, name, |_| false)
+}
+
+/// As [`load_module`], except that the tensors whose paths `may_lack` accepts may be absent from
+/// the file and keep the values `model` has: a network grown from a trained, smaller one.
+pub fn load_grown_module<M: Module + ModuleSnapshot>(
+    model: M,
+    path: &Path,
+    may_lack: impl Fn(&str) -> bool,
+) -> Result<M, NetworkError> {
+    let bytes = std::fs::read(path).map_err(|e| NetworkError::io(path, e))?;
+    load_module_lacking(model, bytes, &path.display().to_string(), may_lack)
+}
+
+fn load_module_lacking<M: Module + ModuleSnapshot>(
+    mut model: M,
+    bytes: Vec<u8>,
+    name: &str,
+    may_lack: impl Fn(&str) -> bool,
+) -> Result<M, NetworkError> {
+    let mut store = SafetensorsStore::from_bytes(Some(bytes)).allow_partial(true);
     let result = model.load_from(&mut store).map_err(|e| NetworkError::Weights(format!("{name}: {e}")))?;
-    if !result.errors.is_empty() || !result.missing.is_empty() {
+    let missing = result.missing.iter().filter(|(path, _)| !may_lack(path)).count();
+    // A tensor the model has no place for means the file holds another network.
+    if !result.errors.is_empty() || missing > 0 || !result.unused.is_empty() {
         return Err(NetworkError::Weights(format!(
-            "{name}: does not fit this model ({} missing, {} errors)",
-            result.missing.len(),
+            "{name}: does not fit this model ({missing} missing, {} unused, {} errors)",
+            result.unused.len(),
             result.errors.len()
         )));
     }

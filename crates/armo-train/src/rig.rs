@@ -535,6 +535,14 @@ impl Task for DirectTask<'_> {
             weights,
         )?)
     }
+    /// A run with more point-encoder rereads than the one it starts from grows them: they start
+    /// as the identity, so the grown rigger begins as the trained one and learns what they add.
+    fn init_model(&self, weights: &Path, device: &Device) -> Result<DirectRigger, TrainError> {
+        let arae = ArAe::new(&self.frozen.config, device);
+        let model =
+            DirectRigger::new(&self.run.model, &self.frozen.config, arae, device).with_silent_rereads();
+        Ok(armo_nn::load_grown_module(model, weights, |path| path.starts_with("shape.rereads."))?)
+    }
     fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
         self.frozen.prepare(dir)
     }

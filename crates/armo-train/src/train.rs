@@ -80,6 +80,11 @@ pub trait Task: Sync {
     /// or built on a trained part).
     fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<Self::Model, TrainError>;
     fn load_model(&self, weights: &Path, device: &Device) -> Result<Self::Model, TrainError>;
+    /// The model a run starts from with `train.init_from` (its `weights`): by default exactly
+    /// that run's; a task whose networks can grow may start a larger one from them.
+    fn init_model(&self, weights: &Path, device: &Device) -> Result<Self::Model, TrainError> {
+        self.load_model(weights, device)
+    }
     /// Checks that the run of `train.init_from` holds this task's kind of network, before its
     /// weights are loaded (a mismatch of shapes is caught by the loading anyway).
     fn check_init_from(&self, _from: &RunDir) -> Result<(), TrainError> {
@@ -333,7 +338,7 @@ fn open_run<T: Task>(
             task.check_init_from(&from)?;
             let weights = from.latest_weights()?;
             progress.message(&format!("starting from the weights of {}", weights.display()));
-            task.load_model(&weights, device)?
+            task.init_model(&weights, device)?
         }
         None => task.new_model(device, progress)?,
     };
