@@ -23,8 +23,7 @@ pub fn load_weights(config: &ArAeConfig, path: &Path, device: &Device) -> Result
 
 /// `model` with the weights of the safetensors file at `path`, which must fit it exactly.
 pub fn load_module<M: Module + ModuleSnapshot>(model: M, path: &Path) -> Result<M, NetworkError> {
-    let bytes = std::fs::read(path).map_err(|e| NetworkError::io(path, e))?;
-    load_module_bytes(model, bytes, &path.display().to_string())
+    load_grown_module(model, path, |_| false)
 }
 
 /// As [`load_module`], from the file's bytes; `name` says where they came from in errors.
