@@ -290,12 +290,13 @@ fn train_a_tiny_rigger_then_rig_a_file_and_a_folder_with_it() {
 
 /// A tiny direct-variant rig run config: `rereads` further reads of the points, 2 steps, from
 /// `init_from` when given.
-fn tiny_direct(arae: &Path, rereads: usize, init_from: Option<&Path>) -> String {
+fn tiny_direct(arae: &Path, rereads: usize, decoder_reads_shape: bool, init_from: Option<&Path>) -> String {
     let init = init_from.map_or(String::new(), |p| format!(r#", "init_from": {p:?}"#));
     format!(
         r#"{{
   "model": {{ "points": 64, "point_bands": 2, "d_model": 16, "heads": 2, "point_layers": 1,
-             "point_rereads": {rereads}, "mlp_ratio": 2, "latent_loss": 1.0 }},
+             "point_rereads": {rereads}, "decoder_reads_shape": {decoder_reads_shape}, "mlp_ratio": 2,
+             "latent_loss": 1.0 }},
   "arae": {arae:?},
   "data": {{ "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24,
             "mirror_probability": 0.5, "stats_examples": 8, "synth_resolution": [16, 20] }},
@@ -308,7 +309,7 @@ fn tiny_direct(arae: &Path, rereads: usize, init_from: Option<&Path>) -> String 
 }
 
 #[test]
-fn a_direct_rigger_grows_rereads_from_a_trained_one_and_rigs() {
+fn a_direct_rigger_grows_rereads_and_decoder_reads_from_a_trained_one_and_rigs() {
     let dir = tempfile::tempdir().unwrap();
     let arae = tiny_arae(dir.path());
     let train = |name: &str, config: String| {
@@ -318,9 +319,9 @@ fn a_direct_rigger_grows_rereads_from_a_trained_one_and_rigs() {
         let out = armo(&["train", "rig", "--config", path.to_str().unwrap(), "--out", run.to_str().unwrap()]);
         (run, out)
     };
-    let (small, out) = train("small", tiny_direct(&arae, 0, None));
+    let (small, out) = train("small", tiny_direct(&arae, 0, false, None));
     assert!(out.status.success(), "{}", text(&out.stderr));
-    let (grown, out) = train("grown", tiny_direct(&arae, 2, Some(&small)));
+    let (grown, out) = train("grown", tiny_direct(&arae, 2, true, Some(&small)));
     assert!(out.status.success(), "{}", text(&out.stderr));
     let mesh = example("dino.obj");
     let rigged = dir.path().join("dino.glb");
@@ -335,7 +336,7 @@ fn a_direct_rigger_grows_rereads_from_a_trained_one_and_rigs() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(rigged.is_file());
     // A run that is not a smaller direct rigger is no start: here the grown one into fewer rereads.
-    let (_, out) = train("shrunk", tiny_direct(&arae, 1, Some(&grown)));
+    let (_, out) = train("shrunk", tiny_direct(&arae, 1, true, Some(&grown)));
     assert!(!out.status.success());
     assert!(text(&out.stderr).contains("does not fit"), "{}", text(&out.stderr));
 }

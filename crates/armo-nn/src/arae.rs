@@ -6,6 +6,11 @@
 //! map gives the latent L (M × C). Decoder F_a: a causal GPT whose sequence is the latent (mapped
 //! back to the model width), then BOS, then the skeleton tokens; it is trained by next-token
 //! cross-entropy with EOS as the last target.
+//!
+//! The decoder may also read a shape ([`ArAe::with_shape_reads`], the direct rigger's option):
+//! after each layer, a cross-attention to the shape's tokens. Its condition is then the latent
+//! with the shape tokens beside it on the channel axis, `[B, M, C + D]`, so that every decoding
+//! routine, which only selects and repeats a condition's rows, serves both kinds.
 
 use burn::module::{Module, Param};
 use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
@@ -33,6 +38,9 @@ pub struct ArAe {
     token_embedding: Embedding,
     position_embedding: Embedding,
     decoder: Vec<Block>,
+    /// One cross-attention to the shape tokens after each decoder layer; empty when the decoder
+    /// reads the latent alone (the auto-encoder).
+    shape_reads: Vec<CrossBlock>,
     norm_out: LayerNorm,
     head: Linear,
     heads: usize,
@@ -65,6 +73,7 @@ impl ArAe {
             decoder: (0..config.decoder_layers)
                 .map(|_| Block::new(d, config.heads, config.mlp_ratio, device))
                 .collect(),
+            shape_reads: Vec::new(),
             norm_out: LayerNormConfig::new(d).init(device),
             head: LinearConfig::new(d, vocab).init(device),
             heads: config.heads,
@@ -72,6 +81,49 @@ impl ArAe {
         };
         draw_parameters(&model);
         model
+    }
+
+    /// The model whose decoder also reads a shape: one cross-attention to the shape tokens
+    /// (`[B, M, D]`, at the model's width D) after each layer, drawn now.
+    pub fn with_shape_reads(mut self, mlp_ratio: usize, device: &Device) -> Self {
+        let [_, d] = self.latent_position.dims();
+        self.shape_reads =
+            self.decoder.iter().map(|_| CrossBlock::new(d, self.heads, mlp_ratio, device)).collect();
+        draw_parameters(&self.shape_reads);
+        self
+    }
+
+    /// The model with its shape reads [silenced](CrossBlock::silenced): its decoder computes
+    /// what it did without them, so they can be grown onto a trained decoder.
+    pub fn with_silent_shape_reads(mut self) -> Self {
+        self.shape_reads =
+            std::mem::take(&mut self.shape_reads).into_iter().map(CrossBlock::silenced).collect();
+        self
+    }
+
+    /// Whether the decoder reads a shape beside its latent.
+    pub fn reads_shape(&self) -> bool {
+        !self.shape_reads.is_empty()
+    }
+
+    /// A condition's latent `[B, M, C]` and, when the decoder reads a shape, the shape tokens
+    /// beside it.
+    fn split_condition(&self, condition: Tensor<3>) -> (Tensor<3>, Option<Tensor<3>>) {
+        if !self.reads_shape() {
+            return (condition, None);
+        }
+        let [b, m, width] = condition.dims();
+        let c = self.from_latent.weight.dims()[0];
+        let shape = condition.clone().slice([0..b, 0..m, c..width]);
+        (condition.slice([0..b, 0..m, 0..c]), Some(shape))
+    }
+
+    /// Decoder layer `layer`'s read of `shape`, if it reads one.
+    fn read_shape(&self, layer: usize, h: Tensor<3>, shape: Option<&Tensor<3>>) -> Tensor<3> {
+        match (self.shape_reads.get(layer), shape) {
+            (Some(read), Some(shape)) => read.forward(h, shape.clone(), None),
+            _ => h,
+        }
     }
 
     /// Latents `[B, M, C]` of joint features `[B, J, F]`; `padding` `[B, J]` is true for the
@@ -107,13 +159,15 @@ impl ArAe {
         self.token_embedding.forward(tokens) + self.position_embedding.forward(positions)
     }
 
-    /// Next-token logits `[B, T, V]` for decoder inputs `[B, T]` (BOS, tokens…) after `latent`.
-    pub fn logits(&self, latent: Tensor<3>, inputs: Tensor<2, Int>) -> Tensor<3> {
-        let [_, m, _] = latent.dims();
+    /// Next-token logits `[B, T, V]` for decoder inputs `[B, T]` (BOS, tokens…) after
+    /// `condition` (the latent, and the shape tokens beside it when the decoder reads a shape).
+    pub fn logits(&self, condition: Tensor<3>, inputs: Tensor<2, Int>) -> Tensor<3> {
+        let [_, m, _] = condition.dims();
         let [b, t] = inputs.dims();
+        let (latent, shape) = self.split_condition(condition);
         let mut h = Tensor::cat(vec![self.prefix(latent), self.embed(inputs, 0)], 1);
-        for block in &self.decoder {
-            h = block.forward(h, true);
+        for (layer, block) in self.decoder.iter().enumerate() {
+            h = self.read_shape(layer, block.forward(h, true), shape.as_ref());
         }
         let [_, _, d] = h.dims();
         self.head.forward(self.norm_out.forward(h.slice([0..b, m..m + t, 0..d])))
@@ -130,9 +184,10 @@ impl ArAe {
         self.decoding_loss_sum(latent, batch)
     }
 
-    /// Next-token cross-entropy of `batch`'s tokens after `latent`, summed over the targets.
-    pub fn decoding_loss_sum(&self, latent: Tensor<3>, batch: &Batch) -> Tensor<1> {
-        let logits = self.logits(latent, batch.inputs.clone());
+    /// Next-token cross-entropy of `batch`'s tokens after `condition` (see
+    /// [`logits`](Self::logits)), summed over the targets.
+    pub fn decoding_loss_sum(&self, condition: Tensor<3>, batch: &Batch) -> Tensor<1> {
+        let logits = self.logits(condition, batch.inputs.clone());
         let [b, t, v] = logits.dims();
         let log_p = log_softmax(logits.reshape([b * t, v]), 1);
         let picked = log_p.gather(1, batch.targets.clone().reshape([b * t, 1]));
@@ -140,14 +195,17 @@ impl ArAe {
         (picked * weights).sum().neg()
     }
 
-    /// Starts incremental decoding: runs the prefix and BOS through the decoder, filling one
-    /// key/value cache per layer, and returns the logits `[B, V]` of the first token.
-    pub fn start_decoding(&self, latent: Tensor<3>, bos: u32, cache: &mut DecoderCache) -> Tensor<2> {
-        let [b, _, _] = latent.dims();
-        let device = latent.device();
+    /// Starts incremental decoding after `condition` (see [`logits`](Self::logits)): runs the
+    /// prefix and BOS through the decoder, filling one key/value cache per layer, and returns the
+    /// logits `[B, V]` of the first token.
+    pub fn start_decoding(&self, condition: Tensor<3>, bos: u32, cache: &mut DecoderCache) -> Tensor<2> {
+        let [b, _, _] = condition.dims();
+        let device = condition.device();
+        let (latent, shape) = self.split_condition(condition);
         let bos = Tensor::<2, Int>::full([b, 1], bos as i64, &device);
         let x = Tensor::cat(vec![self.prefix(latent), self.embed(bos, 0)], 1);
         cache.layers = (0..self.decoder.len()).map(|_| None).collect();
+        cache.shape = shape;
         cache.next_position = 1;
         self.step(x, cache)
     }
@@ -161,8 +219,8 @@ impl ArAe {
     }
 
     fn step(&self, mut h: Tensor<3>, cache: &mut DecoderCache) -> Tensor<2> {
-        for (block, layer) in self.decoder.iter().zip(&mut cache.layers) {
-            h = block.forward_cached(h, layer);
+        for (i, (block, layer)) in self.decoder.iter().zip(&mut cache.layers).enumerate() {
+            h = self.read_shape(i, block.forward_cached(h, layer), cache.shape.as_ref());
         }
         let [b, t, d] = h.dims();
         let last = h.slice([0..b, t - 1..t, 0..d]);
@@ -186,6 +244,8 @@ impl ArAe {
 #[derive(Default)]
 pub struct DecoderCache {
     layers: Vec<Option<(Tensor<4>, Tensor<4>)>>,
+    /// The shape tokens the decoder reads, when it reads one.
+    shape: Option<Tensor<3>>,
     /// The position index of the next token fed (BOS is 0).
     next_position: usize,
 }
@@ -201,6 +261,9 @@ impl DecoderCache {
             if let Some((k, v)) = layer.take() {
                 *layer = Some((k.select(0, rows.clone()), v.select(0, rows.clone())));
             }
+        }
+        if let Some(shape) = self.shape.take() {
+            self.shape = Some(shape.select(0, rows));
         }
     }
 }

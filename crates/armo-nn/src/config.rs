@@ -180,6 +180,11 @@ pub struct DirectConfig {
     /// encoder with fewer (`train.init_from`): they start as the identity.
     #[serde(default)]
     pub point_rereads: usize,
+    /// Each decoder layer also cross-attends to the shape tokens, so the decoder can look at the
+    /// shape while it writes each joint, not only through the latent prefix. A run can grow these
+    /// reads onto a trained rigger without them (`train.init_from`): they start as the identity.
+    #[serde(default)]
+    pub decoder_reads_shape: bool,
     pub mlp_ratio: usize,
     /// Weight of an auxiliary loss: the squared distance (per latent coordinate, normalised by the
     /// latent statistics) between the predicted prefix and the frozen ArAE's latent of the true

@@ -210,8 +210,8 @@ impl Rigger {
                 (tokens, timing)
             }
             Network::Direct(direct) => {
-                let latent = direct.latent(points);
-                let latent = Tensor::<3>::from_data(latent.into_data(), &device);
+                let condition = direct.condition(points);
+                let condition = Tensor::<3>::from_data(condition.into_data(), &device);
                 let encoded = Instant::now();
                 // Each cloud's greedy skeleton, then each cloud's sampled ones (the j-th of those
                 // seeded `seed ^ j`, as `decode` seeds a batch), all in one batch: no sequence
@@ -227,12 +227,12 @@ impl Rigger {
                 let samplings: Vec<Sampling> = std::iter::repeat_n(Sampling::GREEDY, shares.len())
                     .chain((0..sampled_rows).map(|j| Sampling { seed: sampling.seed ^ j as u64, ..sampling }))
                     .collect();
-                let latents = if sampled_rows == 0 {
-                    latent
+                let conditions = if sampled_rows == 0 {
+                    condition
                 } else {
-                    Tensor::cat(vec![latent.clone(), latent.select(0, rows(&sampled))], 0)
+                    Tensor::cat(vec![condition.clone(), condition.select(0, rows(&sampled))], 0)
                 };
-                let out = decode_rows(&direct.arae, latents, vocab, &options.decode, &samplings);
+                let out = decode_rows(&direct.arae, conditions, vocab, &options.decode, &samplings);
                 let timing = NetworkTiming {
                     shape: encoded - start,
                     diffusion: Duration::ZERO,

@@ -45,11 +45,31 @@ fn tiny_model_and_latents(seed: u64, rows: usize, std: f64) -> (ArAeConfig, ArAe
     (config, model, latent)
 }
 
+/// [`tiny_model_and_latents`], then the same with a decoder that also reads a shape: a tiny ArAe
+/// with shape reads, whose conditions carry random shape tokens beside the latents.
+fn both_decoder_kinds(seed: u64, rows: usize, std: f64) -> [(ArAeConfig, ArAe, Tensor<3>); 2] {
+    let (config, model, latent) = tiny_model_and_latents(seed, rows, std);
+    let device = latent.device();
+    let reading = ArAe::new(&config, &device).with_shape_reads(config.mlp_ratio, &device);
+    let shape = Tensor::<3>::random(
+        [rows, config.latent_tokens, config.d_model],
+        Distribution::Normal(0.0, 1.0),
+        &device,
+    );
+    let condition = Tensor::cat(vec![latent.clone(), shape], 2);
+    [(config.clone(), model, latent), (config, reading, condition)]
+}
+
 #[test]
 fn each_sequence_of_a_batch_decodes_as_it_would_alone() {
     // Sequences finish at different lengths and leave the batch (and its cache) as they do; the
     // others must decode on as if alone. Sequence i of a batch draws from seed ^ i.
-    let (config, model, latent) = tiny_model_and_latents(7, 6, 3.0);
+    for (config, model, latent) in both_decoder_kinds(7, 6, 3.0) {
+        each_sequence_decodes_alone(&config, &model, latent);
+    }
+}
+
+fn each_sequence_decodes_alone(config: &ArAeConfig, model: &ArAe, latent: Tensor<3>) {
     let options = |seed| DecodeOptions {
         search: Search::Sample,
         sampling: Sampling { temperature: 1.0, top_k: 0, top_p: 0.95, seed },
@@ -57,14 +77,14 @@ fn each_sequence_of_a_batch_decodes_as_it_would_alone() {
         max_joints: 12,
         constrained: true,
     };
-    let batch = decode(&model, latent.clone(), config.vocab(), &options(99));
+    let batch = decode(model, latent.clone(), config.vocab(), &options(99));
     let lengths: std::collections::BTreeSet<usize> = batch.iter().map(Vec::len).collect();
     assert!(
         lengths.len() > 1,
         "every sequence has the same length, so none left the batch early: {lengths:?}"
     );
     for (i, tokens) in batch.iter().enumerate() {
-        let alone = decode(&model, latent.clone().narrow(0, i, 1), config.vocab(), &options(99 ^ i as u64));
+        let alone = decode(model, latent.clone().narrow(0, i, 1), config.vocab(), &options(99 ^ i as u64));
         assert_eq!(&alone[0], tokens, "sequence {i}");
     }
 }
@@ -140,7 +160,12 @@ fn grammar_forces_root_parent_and_eos_at_the_cap() {
 
 #[test]
 fn cached_decoding_matches_the_full_forward_pass() {
-    let (config, model, latent) = tiny_model_and_latents(11, 2, 1.0);
+    for (config, model, latent) in both_decoder_kinds(11, 2, 1.0) {
+        cached_decoding_matches(&config, &model, latent);
+    }
+}
+
+fn cached_decoding_matches(config: &ArAeConfig, model: &ArAe, latent: Tensor<3>) {
     let device = latent.device();
     let tokens: Vec<i64> = vec![config.vocab().bos() as i64, 5, 9, 200, 5, 9, 200, 5, 9, 200, 17, 3, 88];
     let t = tokens.len();

@@ -535,13 +535,14 @@ impl Task for DirectTask<'_> {
             weights,
         )?)
     }
-    /// A run with more point-encoder rereads than the one it starts from grows them: they start
-    /// as the identity, so the grown rigger begins as the trained one and learns what they add.
+    /// A run with more point-encoder rereads, or decoder shape reads, than the one it starts from
+    /// grows them: they start as the identity, so the grown rigger begins as the trained one and
+    /// learns what they add.
     fn init_model(&self, weights: &Path, device: &Device) -> Result<DirectRigger, TrainError> {
         let arae = ArAe::new(&self.frozen.config, device);
         let model =
-            DirectRigger::new(&self.run.model, &self.frozen.config, arae, device).with_silent_rereads();
-        Ok(armo_nn::load_grown_module(model, weights, |path| path.starts_with("shape.rereads."))?)
+            DirectRigger::new(&self.run.model, &self.frozen.config, arae, device).with_silent_growth();
+        Ok(armo_nn::load_grown_module(model, weights, DirectRigger::is_growable)?)
     }
     fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
         self.frozen.prepare(dir)
@@ -577,9 +578,10 @@ impl Task for DirectTask<'_> {
     }
     fn validate(&self, model: &DirectRigger) -> Vec<ValidationScore> {
         self.frozen.validate(self.validation, |shapes| {
-            let latent = model.latent(point_features(shapes, self.run.model.point_bands, &Device::flex()));
+            let condition =
+                model.condition(point_features(shapes, self.run.model.point_bands, &Device::flex()));
             let options = DecodeOptions::greedy(self.run.data.max_joints);
-            armo_nn::decode(&model.arae, latent, self.frozen.config.vocab(), &options)
+            armo_nn::decode(&model.arae, condition, self.frozen.config.vocab(), &options)
         })
     }
 }
