@@ -118,6 +118,11 @@ impl ArAe {
         (condition.slice([0..b, 0..m, 0..c]), Some(shape))
     }
 
+    /// The latent `[B, M, C]` of a condition (see [`logits`](Self::logits)).
+    pub fn latent_of(&self, condition: Tensor<3>) -> Tensor<3> {
+        self.split_condition(condition).0
+    }
+
     /// Decoder layer `layer`'s read of `shape`, if it reads one.
     fn read_shape(&self, layer: usize, h: Tensor<3>, shape: Option<&Tensor<3>>) -> Tensor<3> {
         match (self.shape_reads.get(layer), shape) {

@@ -120,7 +120,9 @@ pub fn choose(
     candidates.last().map(|c| c.0)
 }
 
-/// Decodes each latent of `latent` `[B, M, C]` into coordinate tokens (no BOS, no EOS).
+/// Decodes each latent of `latent` `[B, M, C]` into coordinate tokens (no BOS, no EOS). For a
+/// decoder that reads a shape, each row is a condition instead: the latent with the shape tokens
+/// beside it (see [`ArAe::logits`]); every routine here takes either.
 pub fn decode(model: &ArAe, latent: Tensor<3>, vocab: Vocab, options: &DecodeOptions) -> Vec<Vec<u32>> {
     match options.search {
         Search::Sample => {
@@ -330,11 +332,11 @@ fn log_softmax(logits: &[f32]) -> Vec<f32> {
     logits.iter().map(|l| l - log_sum).collect()
 }
 
-/// For each latent, the candidate whose re-encoding is nearest it (squared distance); an
-/// empty sequence where a latent has no candidate.
+/// For each condition's latent, the candidate whose re-encoding is nearest it (squared
+/// distance); an empty sequence where a latent has no candidate.
 fn nearest_reencoding(
     model: &ArAe,
-    latent: Tensor<3>,
+    condition: Tensor<3>,
     vocab: Vocab,
     candidates: Vec<Vec<Hypothesis>>,
 ) -> Vec<Vec<u32>> {
@@ -347,11 +349,12 @@ fn nearest_reencoding(
     }
     let examples: Vec<Example> =
         candidates.iter().flatten().map(|h| Example::from_tokens(h.tokens.clone(), quantizer)).collect();
-    let device = latent.device();
+    let device = condition.device();
     let batch = Batch::new(&examples, vocab, model.frequency_bands(), &device);
     let encoded = model.encode(batch.features, batch.padding);
     let n = owners.len();
-    let target = latent.select(0, Tensor::<1, Int>::from_data(TensorData::new(owners.clone(), [n]), &device));
+    let rows = Tensor::<1, Int>::from_data(TensorData::new(owners.clone(), [n]), &device);
+    let target = model.latent_of(condition).select(0, rows);
     let distances: Vec<f32> =
         (encoded - target).powi_scalar(2).sum_dim(2).sum_dim(1).into_data().try_to_vec::<f32>().expect("f32");
     for ((owner, distance), example) in owners.into_iter().zip(distances).zip(examples) {
