@@ -195,27 +195,47 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
     /// Beam search is exact bookkeeping: each finished sequence is valid and its score is the
     /// log-probability a full forward pass gives it (so the reordered cache is right), sequences
-    /// come most likely first, and a beam of one is greedy decoding.
+    /// come most likely first, a beam of one is greedy decoding, and the re-encoding pick is one
+    /// of the finished sequences; for a decoder that reads a shape too.
     #[test]
     fn beam_search_scores_its_sequences_exactly(seed in 0u64..1_000_000, cap in 1usize..6) {
-        let (config, model, latent) = tiny_model_and_latents(seed, 2, 3.0);
-        let vocab = config.vocab();
-        let greedy = DecodeOptions::greedy(cap);
-        let beams = beam_search(&model, latent.clone(), vocab, &greedy, 4);
-        for (i, hypotheses) in beams.iter().enumerate() {
-            prop_assert!(!hypotheses.is_empty() && hypotheses.len() <= 4);
-            prop_assert!(hypotheses.windows(2).all(|w| w[0].log_prob >= w[1].log_prob));
-            for h in hypotheses {
-                let d = detokenize(&h.tokens, vocab, config.quantizer(), Strictness::Reject);
-                prop_assert!(d.is_ok(), "{:?}", d);
-                prop_assert!(h.tokens.len() / TOKENS_PER_JOINT <= cap);
-                let expected = sequence_log_prob(&model, latent.clone().narrow(0, i, 1), &h.tokens, vocab);
-                prop_assert!((h.log_prob - expected).abs() < 1e-3 * expected.abs().max(1.0), "{} vs {expected}", h.log_prob);
-            }
+        for (config, model, latent) in both_decoder_kinds(seed, 2, 3.0) {
+            beam_search_is_exact(&config, &model, latent, cap)?;
         }
-        let one = DecodeOptions { search: Search::Beam { width: 1, pick: Pick::Likelihood }, ..greedy };
-        prop_assert_eq!(decode(&model, latent.clone(), vocab, &one), decode(&model, latent, vocab, &greedy));
     }
+}
+
+fn beam_search_is_exact(
+    config: &ArAeConfig,
+    model: &ArAe,
+    latent: Tensor<3>,
+    cap: usize,
+) -> Result<(), TestCaseError> {
+    let vocab = config.vocab();
+    let greedy = DecodeOptions::greedy(cap);
+    let beams = beam_search(model, latent.clone(), vocab, &greedy, 4);
+    for (i, hypotheses) in beams.iter().enumerate() {
+        prop_assert!(!hypotheses.is_empty() && hypotheses.len() <= 4);
+        prop_assert!(hypotheses.windows(2).all(|w| w[0].log_prob >= w[1].log_prob));
+        for h in hypotheses {
+            let d = detokenize(&h.tokens, vocab, config.quantizer(), Strictness::Reject);
+            prop_assert!(d.is_ok(), "{:?}", d);
+            prop_assert!(h.tokens.len() / TOKENS_PER_JOINT <= cap);
+            let expected = sequence_log_prob(model, latent.clone().narrow(0, i, 1), &h.tokens, vocab);
+            prop_assert!(
+                (h.log_prob - expected).abs() < 1e-3 * expected.abs().max(1.0),
+                "{} vs {expected}",
+                h.log_prob
+            );
+        }
+    }
+    let reencoding = DecodeOptions { search: Search::Beam { width: 4, pick: Pick::Reencoding }, ..greedy };
+    for (picked, hypotheses) in decode(model, latent.clone(), vocab, &reencoding).iter().zip(&beams) {
+        prop_assert!(hypotheses.iter().any(|h| &h.tokens == picked), "the pick is a finished sequence");
+    }
+    let one = DecodeOptions { search: Search::Beam { width: 1, pick: Pick::Likelihood }, ..greedy };
+    prop_assert_eq!(decode(model, latent.clone(), vocab, &one), decode(model, latent, vocab, &greedy));
+    Ok(())
 }
 
 /// log p(tokens, EOS | latent) from one full forward pass.
