@@ -69,15 +69,11 @@ impl DirectRigger {
     /// The decoder's condition of point features `[B, N, F]`: the prefix latent `[B, M, C]`,
     /// with the shape tokens beside it when the decoder reads them (see [`ArAe::logits`]).
     pub fn condition(&self, points: Tensor<3>) -> Tensor<3> {
-        self.latent_and_condition(points).1
-    }
-
-    fn latent_and_condition(&self, points: Tensor<3>) -> (Tensor<3>, Tensor<3>) {
         let shape = self.shape.forward(points);
         let latent = self.to_latent.forward(shape.clone());
         match &self.to_decoder {
-            Some(to_decoder) => (latent.clone(), Tensor::cat(vec![latent, to_decoder.forward(shape)], 2)),
-            None => (latent.clone(), latent),
+            Some(to_decoder) => Tensor::cat(vec![latent, to_decoder.forward(shape)], 2),
+            None => latent,
         }
     }
 
@@ -91,7 +87,8 @@ impl DirectRigger {
         batch: &Batch,
         target: Option<(Tensor<3>, &LatentStats, f32)>,
     ) -> Tensor<1> {
-        let (latent, condition) = self.latent_and_condition(points);
+        let condition = self.condition(points);
+        let latent = self.arae.latent_of(condition.clone());
         let tokens = self.arae.decoding_loss_sum(condition, batch);
         match target {
             Some((target, stats, weight)) if weight > 0.0 => {
