@@ -288,8 +288,8 @@ fn train_a_tiny_rigger_then_rig_a_file_and_a_folder_with_it() {
     assert!(!not_model.exists());
 }
 
-/// A tiny direct-variant rig run config: `rereads` further reads of the points, 2 steps, from
-/// `init_from` when given.
+/// A tiny direct-variant rig run config: `rereads` further reads of the points, a decoder that
+/// reads the shape tokens when `decoder_reads_shape`, 2 steps, from `init_from` when given.
 fn tiny_direct(arae: &Path, rereads: usize, decoder_reads_shape: bool, init_from: Option<&Path>) -> String {
     let init = init_from.map_or(String::new(), |p| format!(r#", "init_from": {p:?}"#));
     format!(

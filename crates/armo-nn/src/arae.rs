@@ -20,7 +20,7 @@ use burn::tensor::{Bool, Device, Int, Tensor};
 use crate::batch::Batch;
 use crate::config::ArAeConfig;
 use crate::features::feature_width;
-use crate::nn::{Block, CrossBlock, draw_parameters};
+use crate::nn::{Block, CrossBlock, KeysValues, draw_parameters};
 
 #[derive(Module, Debug)]
 pub struct ArAe {
@@ -123,10 +123,17 @@ impl ArAe {
         self.split_condition(condition).0
     }
 
-    /// Decoder layer `layer`'s read of `shape`, if it reads one.
-    fn read_shape(&self, layer: usize, h: Tensor<3>, shape: Option<&Tensor<3>>) -> Tensor<3> {
-        match (self.shape_reads.get(layer), shape) {
-            (Some(read), Some(shape)) => read.forward(h, shape.clone(), None),
+    /// Each shape read's keys and values of `shape` (none without a shape): the shape does not
+    /// change while a sequence is decoded, so they are computed once.
+    fn shape_contexts(&self, shape: Option<Tensor<3>>) -> Vec<KeysValues> {
+        let Some(shape) = shape else { return Vec::new() };
+        self.shape_reads.iter().map(|read| read.keys_values(shape.clone())).collect()
+    }
+
+    /// Decoder layer `layer`'s read of the shape whose `contexts` it has, if it reads one.
+    fn read_shape(&self, layer: usize, h: Tensor<3>, contexts: &[KeysValues]) -> Tensor<3> {
+        match (self.shape_reads.get(layer), contexts.get(layer)) {
+            (Some(read), Some(context)) => read.forward_to(h, context.clone(), None),
             _ => h,
         }
     }
@@ -170,9 +177,10 @@ impl ArAe {
         let [_, m, _] = condition.dims();
         let [b, t] = inputs.dims();
         let (latent, shape) = self.split_condition(condition);
+        let contexts = self.shape_contexts(shape);
         let mut h = Tensor::cat(vec![self.prefix(latent), self.embed(inputs, 0)], 1);
         for (layer, block) in self.decoder.iter().enumerate() {
-            h = self.read_shape(layer, block.forward(h, true), shape.as_ref());
+            h = self.read_shape(layer, block.forward(h, true), &contexts);
         }
         let [_, _, d] = h.dims();
         self.head.forward(self.norm_out.forward(h.slice([0..b, m..m + t, 0..d])))
@@ -210,7 +218,7 @@ impl ArAe {
         let bos = Tensor::<2, Int>::full([b, 1], bos as i64, &device);
         let x = Tensor::cat(vec![self.prefix(latent), self.embed(bos, 0)], 1);
         cache.layers = (0..self.decoder.len()).map(|_| None).collect();
-        cache.shape = shape;
+        cache.shape = self.shape_contexts(shape);
         cache.next_position = 1;
         self.step(x, cache)
     }
@@ -225,7 +233,7 @@ impl ArAe {
 
     fn step(&self, mut h: Tensor<3>, cache: &mut DecoderCache) -> Tensor<2> {
         for (i, (block, layer)) in self.decoder.iter().zip(&mut cache.layers).enumerate() {
-            h = self.read_shape(i, block.forward_cached(h, layer), cache.shape.as_ref());
+            h = self.read_shape(i, block.forward_cached(h, layer), &cache.shape);
         }
         let [b, t, d] = h.dims();
         let last = h.slice([0..b, t - 1..t, 0..d]);
@@ -249,8 +257,8 @@ impl ArAe {
 #[derive(Default)]
 pub struct DecoderCache {
     layers: Vec<Option<(Tensor<4>, Tensor<4>)>>,
-    /// The shape tokens the decoder reads, when it reads one.
-    shape: Option<Tensor<3>>,
+    /// Each shape read's keys and values of the shape the decoder reads; empty without one.
+    shape: Vec<KeysValues>,
     /// The position index of the next token fed (BOS is 0).
     next_position: usize,
 }
@@ -267,8 +275,9 @@ impl DecoderCache {
                 *layer = Some((k.select(0, rows.clone()), v.select(0, rows.clone())));
             }
         }
-        if let Some(shape) = self.shape.take() {
-            self.shape = Some(shape.select(0, rows));
+        for (k, v) in &mut self.shape {
+            *k = k.clone().select(0, rows.clone());
+            *v = v.clone().select(0, rows.clone());
         }
     }
 }

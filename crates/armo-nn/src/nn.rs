@@ -8,6 +8,9 @@ use burn::tensor::module::attention;
 use burn::tensor::ops::AttentionModuleOptions;
 use burn::tensor::{Bool, Device, Tensor};
 
+/// Keys and values of one attention, split into heads: `[B, H, T, D/H]` each.
+pub type KeysValues = (Tensor<4>, Tensor<4>);
+
 /// Multi-head attention: queries from `x`, keys and values from `context` (itself for
 /// self-attention).
 #[derive(Module, Debug)]
@@ -44,9 +47,25 @@ impl Attention {
         mask: Option<Tensor<4, Bool>>,
         causal: bool,
     ) -> Tensor<3> {
-        let q = self.split_heads(self.query.forward(x));
+        self.forward_to(x, self.keys_values(context), mask, causal)
+    }
+
+    /// The keys and values `[B, H, Tk, D/H]` of `context`: computed once, they serve every
+    /// later attention to a context that does not change.
+    pub fn keys_values(&self, context: Tensor<3>) -> KeysValues {
         let k = self.split_heads(self.key.forward(context.clone()));
-        let v = self.split_heads(self.value.forward(context));
+        (k, self.split_heads(self.value.forward(context)))
+    }
+
+    /// As [`forward`](Self::forward), to a context's [`keys_values`](Self::keys_values).
+    pub fn forward_to(
+        &self,
+        x: Tensor<3>,
+        (k, v): KeysValues,
+        mask: Option<Tensor<4, Bool>>,
+        causal: bool,
+    ) -> Tensor<3> {
+        let q = self.split_heads(self.query.forward(x));
         self.output.forward(self.merge_heads(armo_kernels::attention(q, k, v, mask, causal)))
     }
 
@@ -171,9 +190,19 @@ impl CrossBlock {
     }
 
     pub fn forward(&self, x: Tensor<3>, context: Tensor<3>, mask: Option<Tensor<4, Bool>>) -> Tensor<3> {
+        self.forward_to(x, self.keys_values(context), mask)
+    }
+
+    /// The keys and values this block's attention draws from `context`: computed once, they
+    /// serve every later call of [`forward_to`](Self::forward_to) for that context.
+    pub fn keys_values(&self, context: Tensor<3>) -> KeysValues {
+        self.attention.keys_values(self.norm_context.forward(context))
+    }
+
+    /// As [`forward`](Self::forward), to a context's [`keys_values`](Self::keys_values).
+    pub fn forward_to(&self, x: Tensor<3>, context: KeysValues, mask: Option<Tensor<4, Bool>>) -> Tensor<3> {
         let q = self.norm_query.forward(x.clone());
-        let c = self.norm_context.forward(context);
-        let x = x + self.attention.forward(q, c, mask, false);
+        let x = x + self.attention.forward_to(q, context, mask, false);
         x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
     }
 }
