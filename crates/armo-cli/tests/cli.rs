@@ -289,9 +289,11 @@ fn train_a_tiny_rigger_then_rig_a_file_and_a_folder_with_it() {
 }
 
 /// A tiny direct-variant rig run config: `rereads` further reads of the points, a decoder that
-/// reads the shape tokens when `decoder_reads_shape`, 2 steps, from `init_from` when given.
+/// reads the shape tokens when `decoder_reads_shape`, 2 steps, from `init_from` when given (what
+/// it grows then learns at 10× the rate).
 fn tiny_direct(arae: &Path, rereads: usize, decoder_reads_shape: bool, init_from: Option<&Path>) -> String {
-    let init = init_from.map_or(String::new(), |p| format!(r#", "init_from": {p:?}"#));
+    let init = init_from
+        .map_or(String::new(), |p| format!(r#", "init_from": {p:?}, "grown_learning_rate_scale": 10.0"#));
     format!(
         r#"{{
   "model": {{ "points": 64, "point_bands": 2, "d_model": 16, "heads": 2, "point_layers": 1,
@@ -323,6 +325,11 @@ fn a_direct_rigger_grows_rereads_and_decoder_reads_from_a_trained_one_and_rigs()
     assert!(out.status.success(), "{}", text(&out.stderr));
     let (grown, out) = train("grown", tiny_direct(&arae, 2, true, Some(&small)));
     assert!(out.status.success(), "{}", text(&out.stderr));
+    // The grown tensors learn faster: the optimizer found each (a path it does not know is refused).
+    let stderr = text(&out.stderr);
+    let line = stderr.lines().find(|l| l.contains("grown parameter tensors learn at 10× the rate"));
+    let count: usize = line.and_then(|l| l.split(' ').next()?.parse().ok()).unwrap_or(0);
+    assert!(count > 0, "{stderr}");
     let mesh = example("dino.obj");
     let rigged = dir.path().join("dino.glb");
     let out = armo(&[

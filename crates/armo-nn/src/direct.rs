@@ -149,8 +149,17 @@ mod tests {
         // Rereads alone, decoder shape reads alone, and both.
         for grown_config in [config(2, false), config(0, true), config(2, true)] {
             let load = |model| crate::load_grown_module(model, &path, DirectRigger::is_growable).unwrap();
-            let grown = load(rigger(&grown_config, &device).with_silent_growth());
-            let loud = load(rigger(&grown_config, &device));
+            let (grown, grown_paths) = load(rigger(&grown_config, &device).with_silent_growth());
+            let (loud, _) = load(rigger(&grown_config, &device));
+            // The grown parts are named as the optimizer names parameters (it may scale their rate).
+            let new: Vec<String> = crate::optim::parameter_paths(&grown)
+                .difference(&crate::optim::parameter_paths(&trained))
+                .cloned()
+                .collect();
+            let mut grown_paths = grown_paths;
+            grown_paths.sort();
+            assert!(!new.is_empty());
+            assert_eq!(grown_paths, new, "{grown_config:?}");
             // Loaded as it is, the file lacks the new parts' tensors.
             assert!(crate::load_module(rigger(&grown_config, &device), &path).is_err());
             let after = logits(&grown, points.clone());

@@ -1,8 +1,9 @@
 //! AdamW (decoupled weight decay) with global-norm gradient clipping. The moments are keyed by
 //! parameter path, not by burn's random `ParamId`s, so they save to safetensors and load into a
-//! freshly built model: resuming continues bit-identically.
+//! freshly built model: resuming continues bit-identically. Parameters may learn at a multiple of
+//! the rate (a grown part, new among trained ones); the multiples are saved with the moments.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
@@ -30,11 +31,40 @@ pub struct AdamW {
     /// Updates taken so far (bias correction uses it).
     steps: u64,
     moments: BTreeMap<String, Moments>,
+    /// Learning-rate multiples by parameter path (absent: 1).
+    rate_scales: BTreeMap<String, f64>,
 }
+
+/// Metadata key prefix of a learning-rate multiple in the saved state.
+const SCALE_KEY: &str = "rate_scale.";
 
 impl AdamW {
     pub fn new(settings: AdamWSettings) -> Self {
-        Self { settings, steps: 0, moments: BTreeMap::new() }
+        Self { settings, steps: 0, moments: BTreeMap::new(), rate_scales: BTreeMap::new() }
+    }
+
+    /// Makes the parameters of `model` at `paths` learn at `scale` times the step's rate (weight
+    /// decay too, as AdamW ties it to the rate). A path that names no parameter of `model` is
+    /// refused, so a misspelt part cannot silently learn at the common rate.
+    pub fn scale_learning_rate<M: Module>(
+        &mut self,
+        model: &M,
+        paths: &[String],
+        scale: f64,
+    ) -> Result<(), NetworkError> {
+        let known = parameter_paths(model);
+        if let Some(unknown) = paths.iter().find(|p| !known.contains(*p)) {
+            return Err(NetworkError::Weights(format!(
+                "no parameter at {unknown} to scale the learning rate of"
+            )));
+        }
+        self.rate_scales.extend(paths.iter().map(|p| (p.clone(), scale)));
+        Ok(())
+    }
+
+    /// The learning-rate multiples set by [`scale_learning_rate`](Self::scale_learning_rate).
+    pub fn rate_scales(&self) -> &BTreeMap<String, f64> {
+        &self.rate_scales
     }
 
     pub fn steps(&self) -> u64 {
@@ -74,7 +104,9 @@ impl AdamW {
                     .map_err(|e| NetworkError::Tensor(e.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let metadata = HashMap::from([("steps".to_string(), self.steps.to_string())]);
+        let mut metadata = HashMap::from([("steps".to_string(), self.steps.to_string())]);
+        metadata
+            .extend(self.rate_scales.iter().map(|(path, s)| (format!("{SCALE_KEY}{path}"), s.to_string())));
         safetensors::serialize(views, Some(metadata)).map_err(|e| NetworkError::Tensor(e.to_string()))
     }
 
@@ -86,12 +118,17 @@ impl AdamW {
     ) -> Result<Self, NetworkError> {
         let bad = |e: String| NetworkError::Weights(format!("optimizer state: {e}"));
         let (_, metadata) = safetensors::SafeTensors::read_metadata(bytes).map_err(|e| bad(e.to_string()))?;
-        let steps = metadata
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get("steps"))
-            .and_then(|s| s.parse().ok())
-            .ok_or_else(|| bad("no step count".into()))?;
+        let metadata = metadata.metadata().clone().unwrap_or_default();
+        let steps =
+            metadata.get("steps").and_then(|s| s.parse().ok()).ok_or_else(|| bad("no step count".into()))?;
+        let mut rate_scales = BTreeMap::new();
+        for (key, value) in &metadata {
+            if let Some(path) = key.strip_prefix(SCALE_KEY) {
+                let scale =
+                    value.parse().map_err(|_| bad(format!("learning-rate scale of {path}: {value}")))?;
+                rate_scales.insert(path.to_string(), scale);
+            }
+        }
         let tensors = safetensors::SafeTensors::deserialize(bytes).map_err(|e| bad(e.to_string()))?;
         let load = |name: &str| -> Result<Tensor<1>, NetworkError> {
             let view = tensors.tensor(name).map_err(|e| bad(e.to_string()))?;
@@ -108,8 +145,31 @@ impl AdamW {
                 moments.insert(path.to_string(), Moments { first, second });
             }
         }
-        Ok(Self { settings, steps, moments })
+        Ok(Self { settings, steps, moments, rate_scales })
     }
+}
+
+/// The paths of `model`'s float parameters, as the optimizer and the weights files name them
+/// (`arae.decoder.0.attention.query.weight`).
+pub fn parameter_paths<M: Module>(model: &M) -> BTreeSet<String> {
+    struct Paths {
+        path: Vec<String>,
+        found: BTreeSet<String>,
+    }
+    impl ModuleVisitor for Paths {
+        fn enter_module(&mut self, name: &str, _container_type: &str) {
+            self.path.push(name.to_string());
+        }
+        fn exit_module(&mut self, _name: &str, _container_type: &str) {
+            self.path.pop();
+        }
+        fn visit_float<const D: usize>(&mut self, _param: &Param<Tensor<D>>) {
+            self.found.insert(self.path.join("."));
+        }
+    }
+    let mut paths = Paths { path: Vec::new(), found: BTreeSet::new() };
+    model.visit(&mut paths);
+    paths.found
 }
 
 fn f32_le_bytes(values: &[f32]) -> Vec<u8> {
@@ -168,6 +228,7 @@ impl Update<'_> {
         let n = shape.num_elements();
         let g = grad.reshape([n]).mul_scalar(self.scale);
         let path = self.path.join(".");
+        let lr = self.lr * self.optimizer.rate_scales.get(&path).copied().unwrap_or(1.0);
         let (first, second) = match self.optimizer.moments.remove(&path) {
             Some(m) => (m.first, m.second),
             None => (g.zeros_like(), g.zeros_like()),
@@ -178,8 +239,63 @@ impl Update<'_> {
         let second_hat = second.clone().div_scalar(1.0 - s.beta2.powi(t));
         let step = first_hat / (second_hat.sqrt().add_scalar(s.epsilon));
         self.optimizer.moments.insert(path, Moments { first, second });
-        let decay = if D >= 2 { 1.0 - self.lr * s.weight_decay } else { 1.0 };
+        let decay = if D >= 2 { 1.0 - lr * s.weight_decay } else { 1.0 };
         let flat = value.reshape([n]);
-        (flat.mul_scalar(decay) - step.mul_scalar(self.lr)).reshape(shape)
+        (flat.mul_scalar(decay) - step.mul_scalar(lr)).reshape(shape)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::nn::{Linear, LinearConfig};
+
+    #[derive(Module, Debug)]
+    struct Pair {
+        trained: Linear,
+        grown: Linear,
+    }
+
+    /// `pair` after one step on the loss sum(trained(x)) + sum(grown(x)).
+    fn stepped(pair: Pair, optimizer: &mut AdamW, device: &Device) -> Pair {
+        let x = Tensor::<2>::ones([3, 4], device);
+        let loss = pair.trained.forward(x.clone()).sum() + pair.grown.forward(x).sum();
+        let grads = GradientsParams::from_grads(loss.backward(), &pair);
+        optimizer.step(pair, grads, 1e-2, f64::INFINITY).0
+    }
+
+    fn weights(linear: &Linear) -> Vec<f32> {
+        linear.weight.val().into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    #[test]
+    fn a_scaled_part_moves_by_its_multiple_of_the_step_and_keeps_it_across_a_save() {
+        let device = Device::flex().autodiff();
+        device.seed(1);
+        let pair = Pair {
+            trained: LinearConfig::new(4, 2).init(&device),
+            grown: LinearConfig::new(4, 2).init(&device),
+        };
+        let settings = AdamWSettings { beta1: 0.9, beta2: 0.99, epsilon: 1e-8, weight_decay: 0.0 };
+        let mut optimizer = AdamW::new(settings);
+        let unknown = ["grown.wieght".to_string()];
+        assert!(optimizer.scale_learning_rate(&pair, &unknown, 3.0).is_err(), "a misspelt path is refused");
+        let grown = ["grown.weight".to_string(), "grown.bias".to_string()];
+        optimizer.scale_learning_rate(&pair, &grown, 3.0).unwrap();
+        let before = (weights(&pair.trained), weights(&pair.grown));
+        let pair = stepped(pair, &mut optimizer, &device);
+        let moved = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| x - y).collect::<Vec<f32>>();
+        let trained_step = moved(&weights(&pair.trained), &before.0);
+        let grown_step = moved(&weights(&pair.grown), &before.1);
+        // The first Adam step moves every weight by about the rate (same gradients: x is all ones).
+        for (t, g) in trained_step.iter().zip(&grown_step) {
+            assert!((t.abs() - 1e-2).abs() < 1e-4, "{t}");
+            assert!((g - 3.0 * t).abs() < 1e-5, "{g} vs 3 × {t}");
+        }
+        // A resumed optimizer scales the same parameters.
+        let restored =
+            AdamW::from_safetensors(settings, &optimizer.to_safetensors().unwrap(), &device).unwrap();
+        assert_eq!(restored.rate_scales(), optimizer.rate_scales());
+        assert_eq!(restored.rate_scales().len(), 2);
     }
 }

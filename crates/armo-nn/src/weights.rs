@@ -23,7 +23,7 @@ pub fn load_weights(config: &ArAeConfig, path: &Path, device: &Device) -> Result
 
 /// `model` with the weights of the safetensors file at `path`, which must fit it exactly.
 pub fn load_module<M: Module + ModuleSnapshot>(model: M, path: &Path) -> Result<M, NetworkError> {
-    load_grown_module(model, path, |_| false)
+    load_grown_module(model, path, |_| false).map(|(model, _)| model)
 }
 
 /// As [`load_module`], from the file's bytes; `name` says where they came from in errors.
@@ -32,16 +32,17 @@ pub fn load_module_bytes<M: Module + ModuleSnapshot>(
     bytes: Vec<u8>,
     name: &str,
 ) -> Result<M, NetworkError> {
-    load_module_lacking(model, bytes, name, |_| false)
+    load_module_lacking(model, bytes, name, |_| false).map(|(model, _)| model)
 }
 
 /// As [`load_module`], except that the tensors whose paths `may_lack` accepts may be absent from
-/// the file and keep the values `model` has: a network grown from a trained, smaller one.
+/// the file and keep the values `model` has: a network grown from a trained, smaller one. Returns
+/// it with the paths of the tensors the file lacked (the grown parts).
 pub fn load_grown_module<M: Module + ModuleSnapshot>(
     model: M,
     path: &Path,
     may_lack: impl Fn(&str) -> bool,
-) -> Result<M, NetworkError> {
+) -> Result<(M, Vec<String>), NetworkError> {
     let bytes = std::fs::read(path).map_err(|e| NetworkError::io(path, e))?;
     load_module_lacking(model, bytes, &path.display().to_string(), may_lack)
 }
@@ -51,7 +52,7 @@ fn load_module_lacking<M: Module + ModuleSnapshot>(
     bytes: Vec<u8>,
     name: &str,
     may_lack: impl Fn(&str) -> bool,
-) -> Result<M, NetworkError> {
+) -> Result<(M, Vec<String>), NetworkError> {
     let mut store = SafetensorsStore::from_bytes(Some(bytes)).allow_partial(true);
     let result = model.load_from(&mut store).map_err(|e| NetworkError::Weights(format!("{name}: {e}")))?;
     let missing = result.missing.iter().filter(|(path, _)| !may_lack(path)).count();
@@ -63,5 +64,5 @@ fn load_module_lacking<M: Module + ModuleSnapshot>(
             result.errors.len()
         )));
     }
-    Ok(model)
+    Ok((model, result.missing.into_iter().map(|(path, _)| path).collect()))
 }

@@ -86,10 +86,45 @@ pub struct TrainConfig {
     /// working directory.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_from: Option<String>,
+    /// With `init_from`: the parts this run grows (absent from that run's weights: new rereads,
+    /// decoder shape reads) learn at this multiple of the rate, so they can catch up with the
+    /// trained ones while those are only fine-tuned.
+    #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
+    pub grown_learning_rate_scale: f64,
+}
+
+impl TrainConfig {
+    /// The rules every network's train section meets.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.steps == 0 || self.batch_size == 0 || self.parallel_shards == 0 {
+            return Err("train: steps, batch_size and parallel_shards must be positive".into());
+        }
+        if self.log_every == 0 || self.validate_every == 0 || self.checkpoint_every == 0 {
+            return Err("train: log_every, validate_every and checkpoint_every must be positive".into());
+        }
+        let scale = self.grown_learning_rate_scale;
+        if !(scale.is_finite() && scale >= 0.0) {
+            return Err("train: grown_learning_rate_scale must be a finite number ≥ 0".into());
+        }
+        if scale != 1.0 && self.init_from.is_none() {
+            return Err(
+                "train: grown_learning_rate_scale needs init_from (what grows is what it lacks)".into()
+            );
+        }
+        Ok(())
+    }
 }
 
 fn one_shard() -> usize {
     1
+}
+
+fn unit_scale() -> f64 {
+    1.0
+}
+
+fn is_unit_scale(scale: &f64) -> bool {
+    *scale == 1.0
 }
 
 /// One file holds everything a run needs.
@@ -128,13 +163,35 @@ impl RunConfig {
                 "data: real_fraction, pose_probability and mirror_probability must be in [0, 1]".into()
             );
         }
-        let t = &self.train;
-        if t.steps == 0 || t.batch_size == 0 || t.parallel_shards == 0 {
-            return Err("train: steps, batch_size and parallel_shards must be positive".into());
-        }
-        if t.log_every == 0 || t.validate_every == 0 || t.checkpoint_every == 0 {
-            return Err("train: log_every, validate_every and checkpoint_every must be positive".into());
-        }
-        Ok(())
+        self.train.validate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn train_section(extra: serde_json::Value) -> TrainConfig {
+        let mut json = serde_json::json!({
+            "seed": 0, "steps": 10, "batch_size": 1, "learning_rate": 1.0, "warmup_steps": 1,
+            "min_learning_rate": 0.1, "weight_decay": 0.0, "beta1": 0.9, "beta2": 0.99, "clip_norm": 1.0,
+            "log_every": 1, "validate_every": 1, "checkpoint_every": 1, "validation_skeletons": 0
+        });
+        json.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
+        serde_json::from_value(json).unwrap()
+    }
+
+    #[test]
+    fn a_grown_rate_scale_needs_a_run_to_grow_from_and_a_sane_value() {
+        let plain = train_section(serde_json::json!({}));
+        assert_eq!(plain.grown_learning_rate_scale, 1.0, "absent: every part at the common rate");
+        assert!(plain.validate().is_ok());
+        let from = serde_json::json!({"init_from": "runs/a", "grown_learning_rate_scale": 10.0});
+        assert!(train_section(from).validate().is_ok());
+        let alone = train_section(serde_json::json!({"grown_learning_rate_scale": 10.0}));
+        assert!(alone.validate().unwrap_err().contains("needs init_from"));
+        let negative =
+            train_section(serde_json::json!({"init_from": "runs/a", "grown_learning_rate_scale": -1.0}));
+        assert!(negative.validate().is_err());
     }
 }

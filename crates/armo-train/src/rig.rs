@@ -116,13 +116,10 @@ fn check_data(d: &RigDataConfig, t: &TrainConfig) -> Result<(), String> {
         }
         _ => {}
     }
-    if t.steps == 0 || t.batch_size == 0 || t.parallel_shards == 0 || d.stats_examples == 0 {
-        return Err("steps, batch_size, parallel_shards and stats_examples must be positive".into());
+    if d.stats_examples == 0 {
+        return Err("data: stats_examples must be positive".into());
     }
-    if t.log_every == 0 || t.validate_every == 0 || t.checkpoint_every == 0 {
-        return Err("train: log_every, validate_every and checkpoint_every must be positive".into());
-    }
-    Ok(())
+    t.validate()
 }
 
 /// One training example: a shape's points and its skeleton's tokens.
@@ -538,7 +535,7 @@ impl Task for DirectTask<'_> {
     /// A run with more point-encoder rereads, or decoder shape reads, than the one it starts from
     /// grows them: they start as the identity, so the grown rigger begins as the trained one and
     /// learns what they add.
-    fn init_model(&self, weights: &Path, device: &Device) -> Result<DirectRigger, TrainError> {
+    fn init_model(&self, weights: &Path, device: &Device) -> Result<(DirectRigger, Vec<String>), TrainError> {
         let arae = ArAe::new(&self.frozen.config, device);
         let model =
             DirectRigger::new(&self.run.model, &self.frozen.config, arae, device).with_silent_growth();

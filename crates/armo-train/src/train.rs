@@ -80,10 +80,11 @@ pub trait Task: Sync {
     /// or built on a trained part).
     fn new_model(&self, device: &Device, progress: &dyn Progress) -> Result<Self::Model, TrainError>;
     fn load_model(&self, weights: &Path, device: &Device) -> Result<Self::Model, TrainError>;
-    /// The model a run starts from with `train.init_from` (its `weights`): by default exactly
-    /// that run's; a task whose networks can grow may start a larger one from them.
-    fn init_model(&self, weights: &Path, device: &Device) -> Result<Self::Model, TrainError> {
-        self.load_model(weights, device)
+    /// The model a run starts from with `train.init_from` (its `weights`), and the paths of the
+    /// parameters it grew (not in `weights`): by default exactly that run's, none grown; a task
+    /// whose networks can grow may start a larger one from them.
+    fn init_model(&self, weights: &Path, device: &Device) -> Result<(Self::Model, Vec<String>), TrainError> {
+        Ok((self.load_model(weights, device)?, Vec::new()))
     }
     /// Checks that the run of `train.init_from` holds this task's kind of network, before its
     /// weights are loaded (a mismatch of shapes is caught by the loading anyway).
@@ -331,6 +332,7 @@ fn open_run<T: Task>(
     )?;
     write_file(&dir.validation_log(), b"step,set,skeletons,cd_j2j,cd_j2j_median,exact,joint_count_error\n")?;
     device.seed(tc.seed);
+    let mut optimizer = AdamW::new(settings);
     let model = match &tc.init_from {
         // Fine-tuning: the weights of another run, with a fresh optimizer.
         Some(from) => {
@@ -338,11 +340,21 @@ fn open_run<T: Task>(
             task.check_init_from(&from)?;
             let weights = from.latest_weights()?;
             progress.message(&format!("starting from the weights of {}", weights.display()));
-            task.init_model(&weights, device)?
+            let (model, grown) = task.init_model(&weights, device)?;
+            if tc.grown_learning_rate_scale != 1.0 {
+                // Saved with the optimizer's moments, so a resume keeps it.
+                optimizer.scale_learning_rate(&model, &grown, tc.grown_learning_rate_scale)?;
+                progress.message(&format!(
+                    "{} grown parameter tensors learn at {}× the rate",
+                    grown.len(),
+                    tc.grown_learning_rate_scale
+                ));
+            }
+            model
         }
         None => task.new_model(device, progress)?,
     };
-    Ok((model, AdamW::new(settings), TrainState { step: 0, seconds: 0.0, tokens: 0 }))
+    Ok((model, optimizer, TrainState { step: 0, seconds: 0.0, tokens: 0 }))
 }
 
 /// One optimisation step of the ArAE on a batch split into `shards` (see [`optimization_step`]).

@@ -39,6 +39,7 @@ pub fn tiny_run(steps: u64) -> RunConfig {
             validation_skeletons: 0,
             parallel_shards: 2,
             init_from: None,
+            grown_learning_rate_scale: 1.0,
         },
     }
 }

@@ -213,6 +213,8 @@ impl Progress for Bar {
         self.0.set_message(format!("{loss:.4}"));
     }
     fn message(&self, text: &str) {
-        self.0.println(text);
+        // `println` prints nothing while the bar is hidden (stderr not a terminal, as in a log
+        // file), where what a run says about its start matters most.
+        self.0.suspend(|| eprintln!("{text}"));
     }
 }
