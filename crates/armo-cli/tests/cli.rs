@@ -69,7 +69,7 @@ fn bad_input_fails_cleanly_without_touching_the_output() {
 fn every_command_has_help() {
     let commands = [
         "rig", "skin", "eval", "synth", "render", "view", "inspect", "convert", "bench", "train", "transfer",
-        "animate", "dataset",
+        "animate", "dataset", "compare",
     ];
     let mut all = vec![vec!["--help"]];
     all.extend(commands.iter().map(|c| vec![*c, "--help"]));
@@ -718,6 +718,27 @@ fn eval_over_several_seeds_reports_each_and_their_mean() {
     let mean = rows.iter().map(iou).sum::<f64>() / 4.0;
     let overall = both["summaries"].as_array().unwrap().last().unwrap();
     assert!((iou(overall) - mean).abs() < 1e-9, "{overall} against {mean}");
+
+    // Compared model by model: seed 4 alone against seeds 3 and 4 pairs both models; a file
+    // against itself differs by nothing.
+    let compare = |a: &str, b: &str| {
+        let (a, b) = (dir.path().join(a), dir.path().join(b));
+        armo(&["compare", a.to_str().unwrap(), b.to_str().unwrap()])
+    };
+    let out = compare("alone.json", "both.json");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("2 models in both"), "{}", text(&out.stdout));
+    let out = compare("both.json", "both.json");
+    let same = text(&out.stdout);
+    assert!(same.contains("| +0.00 | 0.00 | 0/2 | no |") && same.contains("| IoU |"), "{same}");
+    std::fs::write(dir.path().join("other.json"), r#"{"weights": "x"}"#).unwrap();
+    let out = compare("both.json", "other.json");
+    assert!(!out.status.success());
+    assert!(
+        text(&out.stderr).contains("other.json: not an `armo eval --json` file"),
+        "{}",
+        text(&out.stderr)
+    );
 
     // Predictions have no seed.
     let refused =

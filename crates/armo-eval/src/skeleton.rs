@@ -2,7 +2,7 @@ use armo_core::{Mesh, Normalization, Skeleton, UnionFind, Vec3};
 use armo_geom::SurfaceQuery;
 use pathfinding::kuhn_munkres::kuhn_munkres_min;
 use pathfinding::matrix::Matrix;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Joints closer than this (evaluation space) are merged first (docs/protocol §2.1).
 pub const MERGE_DISTANCE: f32 = 0.0025;
@@ -14,7 +14,7 @@ const RAYS_PER_BONE: usize = 14;
 
 /// Skeleton metrics of one model, as fractions and evaluation-space distances (tables print
 /// them ×100 as %), plus the two joint counts (printed as they are).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SkeletonMetrics {
     pub iou: f64,
     pub precision: f64,

@@ -3,7 +3,7 @@ use armo_core::{Mesh, Normalization, Skeleton, Skin};
 use glam::Quat;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Weights at or above this count as an influence (docs/protocol §3).
 pub const INFLUENCE_THRESHOLD: f32 = 0.05;
@@ -11,7 +11,7 @@ pub const INFLUENCE_THRESHOLD: f32 = 0.05;
 pub const POSES: u64 = 8;
 
 /// Skinning metrics of one model against its GT weights (docs/protocol §3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SkinMetrics {
     /// Mean over vertices of Σ_j |W − W*|.
     pub l1: f64,

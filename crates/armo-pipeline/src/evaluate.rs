@@ -114,7 +114,7 @@ fn evaluate_one(
     with_skin: bool,
 ) -> Row {
     let mut row = Row {
-        id: if pose.0 == 0 { entry.id.clone() } else { format!("{} pose {}", entry.id, pose.0) },
+        id: armo_eval::posed_id(&entry.id, pose.0),
         category: entry.category.clone(),
         skeleton: None,
         skin: None,

@@ -151,7 +151,7 @@ pub fn run(args: Args) -> Result<()> {
         if seeds.len() > 1 {
             bar.suspend(|| println!("seed {seed}: {}", overall_line(&seed_table)));
             for row in &mut seed_table.rows {
-                row.id = format!("{} seed {seed}", row.id);
+                row.id = armo_eval::seeded_id(&row.id, seed);
             }
         }
         table.rows.append(&mut seed_table.rows);

@@ -1,5 +1,6 @@
 pub mod animate;
 pub mod bench;
+pub mod compare;
 pub mod convert;
 pub mod dataset;
 pub mod eval;

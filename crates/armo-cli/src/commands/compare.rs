@@ -1,0 +1,55 @@
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use armo_eval::Row;
+
+/// Compare two `armo eval --json` results model by model: is B better than A, or is the gap
+/// within what the choice of models and seeds moves?
+///
+/// Each model's figures are averaged over its rows (seeds and poses, which are not independent
+/// draws), then the differences B − A over the models both files measured give a mean, its
+/// standard error and how many models B wins on. With 13 test models a gap under two standard
+/// errors is not a result.
+///
+/// Example:
+///   armo eval --gt ../shared/data/rigged --split test --method learned --seeds 6 --json a.json
+///   armo eval --gt ../shared/data/rigged --split test --method learned --seeds 6 --model RUN --json b.json
+///   armo compare a.json b.json
+#[derive(clap::Args)]
+pub struct Args {
+    /// The baseline: an `armo eval --json` file.
+    a: PathBuf,
+    /// The candidate, evaluated on the same models.
+    b: PathBuf,
+}
+
+fn read(path: &Path) -> Result<Vec<Row>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let mut json: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    let rows = json.get_mut("rows").map(serde_json::Value::take);
+    rows.and_then(|rows| serde_json::from_value(rows).ok()).with_context(|| {
+        format!(
+            "{}: not an `armo eval --json` file with per-model rows (written with --method or --pred)",
+            path.display()
+        )
+    })
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let (a, b) = (read(&args.a)?, read(&args.b)?);
+    let comparison = armo_eval::compare(&a, &b);
+    if comparison.models == 0 {
+        bail!("{} and {}: no model measured in both", args.a.display(), args.b.display());
+    }
+    println!("A: {}\nB: {}\n", args.a.display(), args.b.display());
+    println!(
+        "{} models in both (means over each model's rows first, then over models):\n",
+        comparison.models
+    );
+    print!("{}", comparison.markdown());
+    if !comparison.unpaired.is_empty() {
+        eprintln!("left out, measured on one side only: {}", comparison.unpaired.join(", "));
+    }
+    Ok(())
+}
