@@ -34,15 +34,26 @@ pub fn model_id(row_id: &str) -> &str {
     id
 }
 
-/// The headline figures a comparison reports (the paper's Table 1): name, how to read one from
-/// the metrics in %, and whether lower is better.
-pub const COMPARED: [(&str, fn(&SkeletonMetrics) -> f64, bool); 6] = [
-    ("IoU", |m| 100.0 * m.iou, false),
-    ("Prec.", |m| 100.0 * m.precision, false),
-    ("Rec.", |m| 100.0 * m.recall, false),
-    ("CD-J2J", |m| 100.0 * m.cd_j2j, true),
-    ("CD-J2B", |m| 100.0 * m.cd_j2b, true),
-    ("CD-B2B", |m| 100.0 * m.cd_b2b, true),
+/// A figure a comparison reports: its name, how to read it (in %) from the metrics, and which
+/// way is better.
+pub struct Figure {
+    pub name: &'static str,
+    pub read: fn(&SkeletonMetrics) -> f64,
+    pub lower_is_better: bool,
+}
+
+const fn figure(name: &'static str, read: fn(&SkeletonMetrics) -> f64, lower_is_better: bool) -> Figure {
+    Figure { name, read, lower_is_better }
+}
+
+/// The headline figures of the paper's Table 1.
+pub const COMPARED: [Figure; 6] = [
+    figure("IoU", |m| 100.0 * m.iou, false),
+    figure("Prec.", |m| 100.0 * m.precision, false),
+    figure("Rec.", |m| 100.0 * m.recall, false),
+    figure("CD-J2J", |m| 100.0 * m.cd_j2j, true),
+    figure("CD-J2B", |m| 100.0 * m.cd_j2b, true),
+    figure("CD-B2B", |m| 100.0 * m.cd_b2b, true),
 ];
 
 /// One figure of a [`Comparison`].
@@ -110,7 +121,7 @@ pub fn compare(a: &[Row], b: &[Row]) -> Comparison {
     let n = paired.len();
     let figures = COMPARED
         .iter()
-        .map(|&(name, read, lower_is_better)| {
+        .map(|&Figure { name, read, lower_is_better }| {
             let pairs: Vec<(f64, f64)> =
                 paired.iter().map(|id| (mean(&a[id], read), mean(&b[id], read))).collect();
             let mean_of = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / n.max(1) as f64;
