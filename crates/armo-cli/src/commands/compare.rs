@@ -40,7 +40,7 @@ pub fn run(args: Args) -> Result<()> {
     let (a, b) = (read(&args.a)?, read(&args.b)?);
     let comparison = armo_eval::compare(&a, &b);
     if comparison.models == 0 {
-        bail!("{} and {}: no model measured in both", args.a.display(), args.b.display());
+        bail!("{} and {}: no model has skeleton figures in both", args.a.display(), args.b.display());
     }
     println!("A: {}\nB: {}\n", args.a.display(), args.b.display());
     println!(
