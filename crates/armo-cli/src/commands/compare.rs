@@ -13,9 +13,11 @@ use armo_eval::Row;
 ///
 /// Example:
 ///   armo eval --gt ../shared/data/rigged --split test --method learned --seeds 6 --json a.json
-///   armo eval --gt ../shared/data/rigged --split test --method learned --seeds 6 --model RUN --json b.json
+///   armo eval --gt ../shared/data/rigged --split test --method learned --seeds 6 \
+///     --model RUN --json b.json
 ///   armo compare a.json b.json
 #[derive(clap::Args)]
+#[command(verbatim_doc_comment)]
 pub struct Args {
     /// The baseline: an `armo eval --json` file.
     a: PathBuf,
