@@ -88,6 +88,9 @@ pub struct Comparison {
     pub models: usize,
     /// Models only one side measured (absent from the other, or every row of theirs failed).
     pub unpaired: Vec<String>,
+    /// Rows without skeleton figures (failures) in A and in B: left out of the means, so a
+    /// comparison never hides them.
+    pub failed_rows: (usize, usize),
     pub figures: Vec<Difference>,
 }
 
@@ -103,6 +106,8 @@ fn per_model(rows: &[Row]) -> BTreeMap<&str, Vec<SkeletonMetrics>> {
 
 /// Compares B with A on the models both measured.
 pub fn compare(a: &[Row], b: &[Row]) -> Comparison {
+    let failed = |rows: &[Row]| rows.iter().filter(|r| r.skeleton.is_none()).count();
+    let failed_rows = (failed(a), failed(b));
     let (a, b) = (per_model(a), per_model(b));
     let measured =
         |side: &BTreeMap<&str, Vec<SkeletonMetrics>>, id: &str| side.get(id).is_some_and(|r| !r.is_empty());
@@ -143,7 +148,7 @@ pub fn compare(a: &[Row], b: &[Row]) -> Comparison {
             }
         })
         .collect();
-    Comparison { models: n, unpaired, figures }
+    Comparison { models: n, unpaired, failed_rows, figures }
 }
 
 impl Comparison {
@@ -201,9 +206,12 @@ mod tests {
         // Model x: A 0.2 (two seeds 0.1, 0.3), B 0.4. Model y: A 0.5, B 0.5. Model z: only in A.
         let a = [row("x seed 0", 0.1), row("x seed 1", 0.3), row("y", 0.5), row("z", 0.9)];
         let b = [row("x seed 0", 0.4), row("y", 0.5)];
+        let mut b = b.to_vec();
+        b.push(Row { skeleton: None, error: Some("no skeleton".into()), ..row("y seed 1", 0.0) });
         let c = compare(&a, &b);
         assert_eq!(c.models, 2);
         assert_eq!(c.unpaired, vec!["z".to_string()]);
+        assert_eq!(c.failed_rows, (0, 1), "a failure is counted, not averaged in");
         let iou = &c.figures[0];
         assert!((iou.a - 35.0).abs() < 1e-9 && (iou.b - 45.0).abs() < 1e-9);
         // Differences 20 and 0: mean 10, sample sd √200, s.e. √200 / √2 = 10.

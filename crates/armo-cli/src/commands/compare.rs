@@ -50,6 +50,10 @@ pub fn run(args: Args) -> Result<()> {
         comparison.models
     );
     print!("{}", comparison.markdown());
+    let (failed_a, failed_b) = comparison.failed_rows;
+    if failed_a + failed_b > 0 {
+        eprintln!("failed rows, left out of the means: {failed_a} in A, {failed_b} in B");
+    }
     if !comparison.unpaired.is_empty() {
         eprintln!("left out, measured on one side only: {}", comparison.unpaired.join(", "));
     }
