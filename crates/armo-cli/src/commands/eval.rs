@@ -56,7 +56,8 @@ pub struct Args {
     /// 20:1 split per category that training uses).
     #[arg(long)]
     split: Option<String>,
-    /// Also write every model's metrics and the summaries as JSON.
+    /// Also write every model's metrics and the summaries as JSON (`armo compare` pairs two such
+    /// files model by model).
     #[arg(long)]
     json: Option<PathBuf>,
     /// A trained ArAE run folder (config.json and model.safetensors, or checkpoint/): measure
