@@ -149,14 +149,13 @@ mod tests {
         // Rereads alone, decoder shape reads alone, and both.
         for grown_config in [config(2, false), config(0, true), config(2, true)] {
             let load = |model| crate::load_grown_module(model, &path, DirectRigger::is_growable).unwrap();
-            let (grown, grown_paths) = load(rigger(&grown_config, &device).with_silent_growth());
+            let (grown, mut grown_paths) = load(rigger(&grown_config, &device).with_silent_growth());
             let (loud, _) = load(rigger(&grown_config, &device));
             // The grown parts are named as the optimizer names parameters (it may scale their rate).
             let new: Vec<String> = crate::optim::parameter_paths(&grown)
                 .difference(&crate::optim::parameter_paths(&trained))
                 .cloned()
                 .collect();
-            let mut grown_paths = grown_paths;
             grown_paths.sort();
             assert!(!new.is_empty());
             assert_eq!(grown_paths, new, "{grown_config:?}");

@@ -149,27 +149,36 @@ impl AdamW {
     }
 }
 
-/// The paths of `model`'s float parameters, as the optimizer and the weights files name them
-/// (`arae.decoder.0.attention.query.weight`).
-pub fn parameter_paths<M: Module>(model: &M) -> BTreeSet<String> {
-    struct Paths {
+/// Calls `f` with each float parameter of `model`: its path, as the optimizer and the weights
+/// files name it (`arae.decoder.0.attention.query.weight`), and its values flattened.
+pub fn visit_parameters<M: Module>(model: &M, f: impl FnMut(&str, Tensor<1>)) {
+    struct Paths<F> {
         path: Vec<String>,
-        found: BTreeSet<String>,
+        f: F,
     }
-    impl ModuleVisitor for Paths {
+    impl<F: FnMut(&str, Tensor<1>)> ModuleVisitor for Paths<F> {
         fn enter_module(&mut self, name: &str, _container_type: &str) {
             self.path.push(name.to_string());
         }
         fn exit_module(&mut self, _name: &str, _container_type: &str) {
             self.path.pop();
         }
-        fn visit_float<const D: usize>(&mut self, _param: &Param<Tensor<D>>) {
-            self.found.insert(self.path.join("."));
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let values = param.val();
+            let n = values.shape().num_elements();
+            (self.f)(&self.path.join("."), values.reshape([n]));
         }
     }
-    let mut paths = Paths { path: Vec::new(), found: BTreeSet::new() };
-    model.visit(&mut paths);
-    paths.found
+    model.visit(&mut Paths { path: Vec::new(), f });
+}
+
+/// The paths of `model`'s float parameters (see [`visit_parameters`]).
+pub fn parameter_paths<M: Module>(model: &M) -> BTreeSet<String> {
+    let mut paths = BTreeSet::new();
+    visit_parameters(model, |path, _| {
+        paths.insert(path.to_string());
+    });
+    paths
 }
 
 fn f32_le_bytes(values: &[f32]) -> Vec<u8> {

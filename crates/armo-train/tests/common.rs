@@ -47,21 +47,11 @@ pub fn tiny_run(steps: u64) -> RunConfig {
 /// Every float parameter's values in a weights file, by path.
 #[allow(dead_code)]
 pub fn parameters(config: &ArAeConfig, weights: &std::path::Path) -> Vec<(String, Vec<f32>)> {
-    struct Collect<'a>(&'a mut Vec<(String, Vec<f32>)>, Vec<String>);
-    impl burn::module::ModuleVisitor for Collect<'_> {
-        fn enter_module(&mut self, name: &str, _: &str) {
-            self.1.push(name.to_string());
-        }
-        fn exit_module(&mut self, _: &str, _: &str) {
-            self.1.pop();
-        }
-        fn visit_float<const D: usize>(&mut self, param: &burn::module::Param<burn::tensor::Tensor<D>>) {
-            self.0.push((self.1.join("."), param.val().into_data().try_to_vec().unwrap()));
-        }
-    }
     let model = armo_nn::load_weights(config, weights, &burn::tensor::Device::flex()).unwrap();
     let mut out = Vec::new();
-    burn::module::Module::visit(&model, &mut Collect(&mut out, Vec::new()));
+    armo_nn::optim::visit_parameters(&model, |path, values| {
+        out.push((path.to_string(), values.into_data().try_to_vec().unwrap()));
+    });
     out
 }
 
