@@ -79,8 +79,9 @@ impl DirectRigger {
 
     /// Next-token cross-entropy of the skeletons of `batch` given their shapes' points, summed
     /// over the targets; with `target` (normalised latents of the true skeletons, `stats` and a
-    /// weight), plus weight × the mean squared distance of the normalised prefix to them, per
-    /// target token.
+    /// weight), plus weight × each example's mean squared distance of the normalised prefix to
+    /// its latent, once per target token of that example. So the sum over a batch is the same
+    /// however the batch is split into shards.
     pub fn loss_sum(
         &self,
         points: Tensor<3>,
@@ -92,8 +93,11 @@ impl DirectRigger {
         let tokens = self.arae.decoding_loss_sum(condition, batch);
         match target {
             Some((target, stats, weight)) if weight > 0.0 => {
-                let distance = (stats.normalize(latent) - target).powi_scalar(2).mean();
-                tokens + distance * (weight as f64 * batch.target_count as f64)
+                let [b, m, c] = target.dims();
+                let distance =
+                    (stats.normalize(latent) - target).powi_scalar(2).reshape([b, m * c]).mean_dim(1);
+                let targets_per_example = batch.target_weights.clone().sum_dim(1);
+                tokens + (distance * targets_per_example).sum() * weight as f64
             }
             _ => tokens,
         }
@@ -105,6 +109,7 @@ mod tests {
     use burn::tensor::{Distribution, Int, TensorData};
 
     use super::*;
+    use crate::batch::Example;
     use crate::points::point_feature_width;
 
     fn config(point_rereads: usize, decoder_reads_shape: bool) -> DirectConfig {
@@ -170,5 +175,44 @@ mod tests {
             );
         }
         std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn a_batch_loses_the_sum_of_its_shards_losses() {
+        let device = Device::flex();
+        device.seed(5);
+        let arae_config = ArAeConfig::tiny();
+        let rigger = rigger(&DirectConfig { latent_loss: 1.0, ..config(1, true) }, &device);
+        // Chains of 1 to 4 joints: examples of different lengths, as training shards them.
+        let examples: Vec<Example> = (1..=4usize)
+            .map(|joints| {
+                let skeleton = armo_core::Skeleton {
+                    names: (0..joints).map(|j| format!("j{j}")).collect(),
+                    positions: (0..joints)
+                        .map(|j| armo_core::Vec3::new(0.1, 0.3 * j as f32 - 0.5, 0.0))
+                        .collect(),
+                    parents: (0..joints).map(|j| j.checked_sub(1)).collect(),
+                };
+                Example::new(&skeleton, crate::ORDERING, arae_config.quantizer())
+            })
+            .collect();
+        let points =
+            Tensor::<3>::random([4, 16, point_feature_width(2)], Distribution::Normal(0.0, 1.0), &device);
+        let [m, c] = [arae_config.latent_tokens, arae_config.latent_channels];
+        let latents = Tensor::<3>::random([4, m, c], Distribution::Normal(0.0, 1.0), &device);
+        let stats = LatentStats { mean: vec![0.1; c], std: vec![2.0; c] };
+        let loss = |from: usize, to: usize| {
+            let batch =
+                Batch::new(&examples[from..to], arae_config.vocab(), arae_config.frequency_bands, &device);
+            let target = latents.clone().slice(from..to);
+            rigger
+                .loss_sum(points.clone().slice(from..to), &batch, Some((target, &stats, 1.0)))
+                .into_scalar::<f32>()
+        };
+        let whole = loss(0, 4);
+        for cut in 1..4 {
+            let shards = loss(0, cut) + loss(cut, 4);
+            assert!((whole - shards).abs() < 1e-3 * whole.abs(), "cut at {cut}: {whole} against {shards}");
+        }
     }
 }

@@ -28,7 +28,7 @@ use crate::TrainError;
 use crate::config::TrainConfig;
 use crate::run_dir::{RunDir, load_run, write_file};
 use crate::sampler::{Balance, RealSampler};
-use crate::train::{Progress, Task};
+use crate::train::{Progress, Task, length_balanced_shards};
 use crate::training_set::{HELD_OUT_SEED, HeldOut, Reshape, posed_in_model_space, reshaped_in_model_space};
 use crate::validation::{ValidationScore, score, summarize};
 
@@ -497,6 +497,17 @@ impl<'a> DirectTask<'a> {
     }
 }
 
+impl DirectTask<'_> {
+    /// What an example costs besides its tokens, in decoder positions, for balancing shards: the
+    /// latent prefix, and the shape reads, each projecting every point's key and value (2d² a
+    /// point) where a decoder position costs about 12d² in each layer.
+    fn fixed_positions(&self) -> usize {
+        let reads = 1 + self.run.model.point_rereads;
+        let decoder_layers = self.frozen.config.decoder_layers.max(1);
+        self.frozen.config.latent_tokens + self.run.model.points * reads * 2 / (12 * decoder_layers)
+    }
+}
+
 /// The tensors of one part of a direct-variant step.
 pub struct DirectShard {
     points: Tensor<3>,
@@ -547,24 +558,25 @@ impl Task for DirectTask<'_> {
     fn shards(&self, step: u64, device: &Device) -> Vec<DirectShard> {
         let tc = &self.run.train;
         let examples = self.data.batch(tc.seed, step, tc.batch_size);
-        let size = examples.len().div_ceil(tc.parallel_shards).max(1);
         let config = &self.frozen.config;
-        examples
-            .chunks(size)
-            .map(|chunk| {
-                let clouds: Vec<&PointCloud> = chunk.iter().map(|e| &e.cloud).collect();
-                let skeletons: Vec<Example> = chunk.iter().map(|e| e.skeleton.clone()).collect();
-                let latents = (self.run.model.latent_loss > 0.0).then(|| {
-                    let target = self.frozen.stats.normalize(self.frozen.latents(chunk));
-                    Tensor::from_data(target.into_data(), device)
-                });
-                DirectShard {
-                    points: point_batch(&clouds, self.run.model.point_bands, device),
-                    tokens: Batch::new(&skeletons, config.vocab(), config.frequency_bands, device),
-                    latents,
-                }
-            })
-            .collect()
+        length_balanced_shards(examples, tc.parallel_shards, self.fixed_positions(), |e| {
+            e.skeleton.tokens.len()
+        })
+        .iter()
+        .map(|chunk| {
+            let clouds: Vec<&PointCloud> = chunk.iter().map(|e| &e.cloud).collect();
+            let skeletons: Vec<Example> = chunk.iter().map(|e| e.skeleton.clone()).collect();
+            let latents = (self.run.model.latent_loss > 0.0).then(|| {
+                let target = self.frozen.stats.normalize(self.frozen.latents(chunk));
+                Tensor::from_data(target.into_data(), device)
+            });
+            DirectShard {
+                points: point_batch(&clouds, self.run.model.point_bands, device),
+                tokens: Batch::new(&skeletons, config.vocab(), config.frequency_bands, device),
+                latents,
+            }
+        })
+        .collect()
     }
     fn units(&self, shard: &DirectShard) -> usize {
         shard.tokens.target_count

@@ -406,6 +406,55 @@ where
     (model, loss_value, grad_norm)
 }
 
+/// `items` in at most `parts` shards for [`optimization_step`], balanced by length: sorted by
+/// `length`, then cut where the costliest shard costs least. A shard pads every example to its
+/// longest, so its cost is its size times (`fixed` + its longest `length`), `fixed` being what an
+/// example costs whatever its length. Cut in arrival order, each shard would pad to the batch's
+/// long tail; sorted, the short examples pad only to each other.
+pub fn length_balanced_shards<T>(
+    mut items: Vec<T>,
+    parts: usize,
+    fixed: usize,
+    length: impl Fn(&T) -> usize,
+) -> Vec<Vec<T>> {
+    items.sort_by_key(&length);
+    let lengths: Vec<usize> = items.iter().map(&length).collect();
+    let n = lengths.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let parts = parts.clamp(1, n);
+    // Sorted, a shard's longest example is its last.
+    let cost = |from: usize, to: usize| (to - from) * (fixed + lengths[to - 1]);
+    // best[p][i]: the least possible cost of the costliest shard when the first i items make p
+    // shards; cut[p][i]: where the last of those shards starts.
+    let mut best = vec![vec![usize::MAX; n + 1]; parts + 1];
+    let mut cut = vec![vec![0; n + 1]; parts + 1];
+    best[0][0] = 0;
+    for p in 1..=parts {
+        for i in p..=n {
+            for j in (p - 1)..i {
+                let worst = best[p - 1][j].max(cost(j, i));
+                if best[p - 1][j] != usize::MAX && worst < best[p][i] {
+                    (best[p][i], cut[p][i]) = (worst, j);
+                }
+            }
+        }
+    }
+    let mut ends = vec![n; parts];
+    for p in (1..parts).rev() {
+        ends[p - 1] = cut[p + 1][ends[p]];
+    }
+    let mut items = items.into_iter();
+    let mut start = 0;
+    let mut shards = Vec::with_capacity(parts);
+    for end in ends {
+        shards.push(items.by_ref().take(end - start).collect());
+        start = end;
+    }
+    shards
+}
+
 /// `model` with each parameter a fresh autodiff leaf (same `ParamId`, same values), so its
 /// graph shares no node with another copy's.
 fn own_leaves<M: Module>(model: M) -> M {
@@ -421,6 +470,8 @@ fn own_leaves<M: Module>(model: M) -> M {
 
 #[cfg(test)]
 mod tests {
+    use rand::{RngExt, SeedableRng};
+
     use super::*;
 
     #[test]
@@ -436,5 +487,56 @@ mod tests {
         assert!((learning_rate(&config, 60) - 0.55).abs() < 1e-12, "half way: the mean of max and min");
         assert!((learning_rate(&config, 110) - 0.1).abs() < 1e-12);
         assert!((learning_rate(&config, 500) - 0.1).abs() < 1e-12, "stays at the minimum");
+    }
+
+    /// The cost of the costliest shard, as [`length_balanced_shards`] counts it.
+    fn worst(shards: &[Vec<usize>], fixed: usize) -> usize {
+        shards.iter().map(|s| s.len() * (fixed + s.iter().max().unwrap())).max().unwrap()
+    }
+
+    #[test]
+    fn a_long_example_gets_a_shard_of_its_own_instead_of_padding_its_half_of_the_batch() {
+        let batch = vec![1, 1, 1, 100, 1, 1, 1, 1];
+        let shards = length_balanced_shards(batch, 2, 0, |&l| l);
+        assert_eq!(shards, vec![vec![1; 7], vec![100]]);
+        // When every example costs much besides its length, halves cost least.
+        let shards = length_balanced_shards(vec![1, 1, 1, 100, 1, 1, 1, 1], 2, 1000, |&l| l);
+        assert_eq!(shards.iter().map(Vec::len).collect::<Vec<_>>(), [4, 4]);
+        assert_eq!(shards[1].last(), Some(&100));
+    }
+
+    #[test]
+    fn shards_hold_every_item_once_and_no_cut_has_a_cheaper_costliest_shard() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        for _ in 0..200 {
+            let n = rng.random_range(1..9);
+            let batch: Vec<usize> = (0..n).map(|_| rng.random_range(1..60)).collect();
+            let (parts, fixed) = (rng.random_range(1..4), rng.random_range(0..50));
+            let shards = length_balanced_shards(batch.clone(), parts, fixed, |&l| l);
+            assert_eq!(shards.len(), parts.min(n));
+            assert!(shards.iter().all(|s| !s.is_empty()));
+            let all: Vec<usize> = shards.concat();
+            let mut sorted = batch.clone();
+            sorted.sort();
+            assert_eq!(all, sorted, "sorted, consecutive, each item once");
+            // Every way of cutting the sorted batch into that many shards costs at least as much.
+            let k = shards.len();
+            let best_cut = (0u32..1 << (n - 1))
+                .filter(|cuts| cuts.count_ones() as usize == k - 1)
+                .map(|cuts| {
+                    let mut cut: Vec<Vec<usize>> = vec![vec![sorted[0]]];
+                    for (i, &l) in sorted.iter().enumerate().skip(1) {
+                        if cuts & (1 << (i - 1)) != 0 {
+                            cut.push(Vec::new());
+                        }
+                        cut.last_mut().unwrap().push(l);
+                    }
+                    worst(&cut, fixed)
+                })
+                .min()
+                .unwrap();
+            assert_eq!(worst(&shards, fixed), best_cut, "{batch:?} in {parts} with {fixed}");
+        }
+        assert!(length_balanced_shards(Vec::<usize>::new(), 2, 0, |&l| l).is_empty());
     }
 }
