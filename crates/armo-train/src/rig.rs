@@ -495,9 +495,7 @@ impl<'a> DirectTask<'a> {
         let frozen = FrozenArAe::load(&run.arae, data, run.train.seed, run.data.stats_examples)?;
         Ok(Self { run, data, validation, frozen })
     }
-}
 
-impl DirectTask<'_> {
     /// What an example costs besides its tokens, in decoder positions, for balancing shards: the
     /// latent prefix, and the shape reads, each projecting every point's key and value (2d² a
     /// point) where a decoder position costs about 12d² in each layer.
