@@ -78,8 +78,8 @@ pub struct TrainConfig {
     pub validation_skeletons: usize,
     /// Each batch is split into this many shards whose forward and backward passes run on
     /// separate threads (1 = one pass over the whole batch; measured: 2 shards train 1.8×
-    /// faster on 2 cores). The rigger's shards are cut by length ([`crate::train::length_balanced_shards`]),
-    /// so a few shards may hold more examples than others. Part of the run: the sums' rounding depends on it.
+    /// faster on 2 cores). The rigger's shards are cut by length, so they may differ in size
+    /// ([`crate::train::length_balanced_shards`]). Part of the run: the sums' rounding depends on it.
     #[serde(default = "one_shard")]
     pub parallel_shards: usize,
     /// Start from the weights of this run folder (its final weights, else its checkpoint's;
