@@ -441,6 +441,7 @@ pub fn length_balanced_shards<T>(
             }
         }
     }
+    // The last shard ends at n; each one's start, read back from `cut`, is where the one before ends.
     let mut ends = vec![n; parts];
     for p in (1..parts).rev() {
         ends[p - 1] = cut[p + 1][ends[p]];
