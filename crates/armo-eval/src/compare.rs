@@ -94,7 +94,7 @@ pub struct Comparison {
     pub figures: Vec<Difference>,
 }
 
-/// Each model's mean skeleton figures over its measured rows.
+/// Each model's skeleton figures, one per measured row (none where every row failed).
 fn per_model(rows: &[Row]) -> BTreeMap<&str, Vec<SkeletonMetrics>> {
     let mut models: BTreeMap<&str, Vec<SkeletonMetrics>> = BTreeMap::new();
     for row in rows {

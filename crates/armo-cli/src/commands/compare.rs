@@ -26,9 +26,10 @@ pub struct Args {
 }
 
 fn read(path: &Path) -> Result<Vec<Row>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    // armo's reader: a regular file within --max-file-mb, as every input is read.
+    let bytes = armo_io::read_bytes(path)?;
     let mut json: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+        serde_json::from_slice(&bytes).with_context(|| format!("{}: not JSON", path.display()))?;
     let rows = json.get_mut("rows").map(serde_json::Value::take);
     rows.and_then(|rows| serde_json::from_value(rows).ok()).with_context(|| {
         format!(
