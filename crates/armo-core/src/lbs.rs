@@ -83,7 +83,13 @@ pub fn random_pose(
     rng: &mut impl rand::Rng,
     limit: f32,
 ) -> (Skeleton, Vec<Vec3>) {
-    let transforms = pose_transforms(&rig.skeleton, &random_rotations(rng, rig.skeleton.len(), limit));
+    posed_by(rig, positions, &random_rotations(rng, rig.skeleton.len(), limit))
+}
+
+/// `rig` with each joint turned by its rotation: its skeleton posed and `positions` (the rest
+/// mesh's vertices) deformed by its weights.
+pub fn posed_by(rig: &Rig, positions: &[Vec3], rotations: &[Quat]) -> (Skeleton, Vec<Vec3>) {
+    let transforms = pose_transforms(&rig.skeleton, rotations);
     (posed_skeleton(&rig.skeleton, &transforms), deform(positions, &rig.skin, &transforms))
 }
 

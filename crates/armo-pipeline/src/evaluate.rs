@@ -1,8 +1,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
-use armo_core::Model;
-use armo_core::lbs::random_pose;
+use armo_core::lbs::{posed_by, random_rotations};
+use armo_core::{Model, Quat};
 use armo_eval::{Row, Table, skeleton_metrics, skin_metrics};
 use armo_io::manifest::{Manifest, ManifestEntry};
 use armo_skeleton::SkeletonMethod;
@@ -80,6 +80,10 @@ pub enum EvalSource<'a> {
 pub struct Poses {
     pub count: usize,
     pub degrees: f32,
+    /// The root joints are drawn a rotation but not turned: the model keeps its rest
+    /// orientation and only its parts move, so a pose's cost can be split into the tilt and
+    /// the articulation. The other joints' rotations are those of the full pose.
+    pub still_root: bool,
 }
 
 /// `gt` in pose `k` of [`Poses`] (0 = rest).
@@ -91,8 +95,15 @@ fn posed(mut gt: Model, id: &str, k: usize, poses: Poses) -> Model {
     // FNV-1a of the id: a seed that does not depend on the order models are listed in.
     let hash = armo_core::fnv1a(id.bytes());
     let mut rng = StdRng::seed_from_u64(hash ^ k as u64);
-    (rig.skeleton, gt.mesh.positions) =
-        random_pose(rig, &gt.mesh.positions, &mut rng, poses.degrees.to_radians());
+    let mut rotations = random_rotations(&mut rng, rig.skeleton.len(), poses.degrees.to_radians());
+    if poses.still_root {
+        for (rotation, parent) in rotations.iter_mut().zip(&rig.skeleton.parents) {
+            if parent.is_none() {
+                *rotation = Quat::IDENTITY;
+            }
+        }
+    }
+    (rig.skeleton, gt.mesh.positions) = posed_by(rig, &gt.mesh.positions, &rotations);
     gt.mesh.normals = None;
     gt
 }
@@ -180,4 +191,30 @@ pub fn evaluate(
         })
         .collect();
     Table { rows }
+}
+
+#[cfg(test)]
+mod tests {
+    use armo_core::Vec3;
+
+    use super::*;
+
+    #[test]
+    fn a_still_root_keeps_the_model_upright_and_moves_its_parts_as_the_full_pose() {
+        let rest = armo_testkit::rigged_tube(2.0, 9, 4);
+        let pose = |still_root| {
+            let poses = Poses { count: 1, degrees: 30.0, still_root };
+            posed(rest.clone(), "tube", 1, poses).rig.unwrap().skeleton.positions
+        };
+        let (full, still) = (pose(false), pose(true));
+        let at_rest = &rest.rig.as_ref().unwrap().skeleton.positions;
+        // The root's own bone turns only in the full pose.
+        let first_bone = |p: &[Vec3]| (p[1] - p[0]).normalize();
+        assert!(first_bone(&still).distance(first_bone(at_rest)) < 1e-5);
+        assert!(first_bone(&full).distance(first_bone(at_rest)) > 1e-2);
+        // Further down, the joints bend as in the full pose: the angle at joint 1 is the same.
+        let bend = |p: &[Vec3]| (p[1] - p[0]).angle_between(p[2] - p[1]);
+        assert!(bend(&still) > 1e-2);
+        assert!((bend(&still) - bend(&full)).abs() < 1e-4);
+    }
 }

@@ -76,6 +76,11 @@ pub struct Args {
     /// With --poses and --method: the largest rotation per joint, degrees.
     #[arg(long, default_value_t = 25.0)]
     pose_degrees: f32,
+    /// With --poses and --method: leave the root unturned, so each posed model keeps its rest
+    /// orientation and only its parts move (the other joints turn as in the full pose): what
+    /// a pose costs through the tilt of the whole model against through its articulation.
+    #[arg(long, requires = "poses")]
+    pose_still_root: bool,
     /// With --method: run it with this many seeds (--seed, --seed + 1, …) and report means over
     /// every model and seed, after one overall line per seed. A learned rig depends on its seed
     /// (surface points, sampled candidates): on the 13 real test models one seed's overall IoU
@@ -138,7 +143,7 @@ pub fn run(args: Args) -> Result<()> {
     let runs = gt.manifest.entries.len() * (args.poses + 1) * seeds.len();
     let bar = super::progress(runs, "evaluating");
     let start = Instant::now();
-    let poses = Poses { count: args.poses, degrees: args.pose_degrees };
+    let poses = Poses { count: args.poses, degrees: args.pose_degrees, still_root: args.pose_still_root };
     let mut table = Table::default();
     for (k, &seed) in seeds.iter().enumerate() {
         if k > 0 {
