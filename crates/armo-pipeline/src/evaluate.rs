@@ -97,10 +97,8 @@ fn posed(mut gt: Model, id: &str, k: usize, poses: Poses) -> Model {
     let mut rng = StdRng::seed_from_u64(hash ^ k as u64);
     let mut rotations = random_rotations(&mut rng, rig.skeleton.len(), poses.degrees.to_radians());
     if poses.still_root {
-        for (rotation, parent) in rotations.iter_mut().zip(&rig.skeleton.parents) {
-            if parent.is_none() {
-                *rotation = Quat::IDENTITY;
-            }
+        for root in rig.skeleton.roots() {
+            rotations[root] = Quat::IDENTITY;
         }
     }
     (rig.skeleton, gt.mesh.positions) = posed_by(rig, &gt.mesh.positions, &rotations);
