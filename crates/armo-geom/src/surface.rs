@@ -2,6 +2,8 @@ use armo_core::{Mesh, Vec3};
 use parry3d::query::{PointQuery, PointQueryWithLocation, Ray, RayCast};
 use parry3d::shape::TriMesh;
 
+use crate::SurfacePoint;
+
 /// Ray casts and closest-point queries against a triangle mesh through a BVH.
 pub struct SurfaceQuery {
     trimesh: TriMesh,
@@ -30,6 +32,18 @@ impl SurfaceQuery {
         self.trimesh.cast_local_ray(&Ray::new(origin, dir), max, false)
     }
 
+    /// How far the surface reaches behind `point` along its normal: the distance along
+    /// −normal to the opposite side (the part's local thickness, so `point − normal·depth/2`
+    /// lies near the medial axis). Where −normal leaves the mesh (normals wound outside in), the
+    /// depth is the distance along +normal, negated, so that same formula still finds the middle;
+    /// 0 where neither ray hits within `max` (an open sheet).
+    pub fn depth(&self, point: &SurfacePoint, max: f32) -> f32 {
+        // Start just off the surface so the ray does not hit the point's own triangle.
+        let offset = 1e-4 * max;
+        let hit = |dir: Vec3| self.ray_hit(point.position + dir * offset, dir, max).map(|t| t + offset);
+        hit(-point.normal).or_else(|| hit(point.normal).map(|t| -t)).unwrap_or(0.0)
+    }
+
     /// The closest point of the surface to `p`.
     pub fn closest_point(&self, p: Vec3) -> Vec3 {
         self.trimesh.project_local_point(p, false).point
@@ -41,5 +55,33 @@ impl SurfaceQuery {
         let (_, (part, location)) = self.trimesh.project_local_point_and_get_location(p, false);
         let barycentric = location.barycentric_coordinates().unwrap_or([1.0, 0.0, 0.0]);
         (self.kept[part as usize] as usize, barycentric)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::voxel::tests::cube;
+
+    #[test]
+    fn depth_is_the_thickness_behind_a_point_whichever_way_the_mesh_is_wound() {
+        let slab = cube(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.2));
+        let top = SurfacePoint { position: Vec3::new(0.3, -0.2, 0.2), normal: Vec3::Z };
+        let side = SurfacePoint { position: Vec3::new(1.0, 0.5, 0.1), normal: Vec3::X };
+        let query = SurfaceQuery::new(&slab).unwrap();
+        assert!((query.depth(&top, 2.0) - 0.2).abs() < 1e-4);
+        assert!((query.depth(&side, 2.0) - 2.0).abs() < 1e-3, "across the slab's width");
+        assert_eq!(query.depth(&side, 1.5), 0.0, "farther than `max` is no hit");
+        // Wound inside out, the top's normal points down into the slab; the middle is found still.
+        let mut flipped = slab.clone();
+        flipped.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        let down = SurfacePoint { normal: -Vec3::Z, ..top };
+        let depth = SurfaceQuery::new(&flipped).unwrap().depth(&down, 2.0);
+        assert!((depth + 0.2).abs() < 1e-4, "{depth}");
+        assert!(((down.position - down.normal * depth / 2.0).z - 0.1).abs() < 1e-4);
+        // An open sheet has nothing behind it.
+        let sheet = Mesh::new(slab.positions.clone(), slab.triangles[..2].to_vec());
+        let on_sheet = SurfacePoint { position: Vec3::new(0.0, 0.0, 0.0), normal: -Vec3::Z };
+        assert_eq!(SurfaceQuery::new(&sheet).unwrap().depth(&on_sheet, 2.0), 0.0);
     }
 }

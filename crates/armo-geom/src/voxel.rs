@@ -234,11 +234,11 @@ fn column_hit(p: &[[f32; 3]; 3], ub: f32, uc: f32) -> Option<(f32, i8)> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A closed axis-aligned box mesh from `lo` to `hi`, outward-facing.
-    fn cube(lo: Vec3, hi: Vec3) -> Mesh {
+    pub(crate) fn cube(lo: Vec3, hi: Vec3) -> Mesh {
         let p = |x: bool, y: bool, z: bool| {
             Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z })
         };

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::points::PointFeatures;
+
 /// The ArAE's sizes (paper §4.2, Fig. 3a).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -127,6 +129,10 @@ impl DenoiserConfig {
         }
     }
 
+    pub fn point_features(&self) -> PointFeatures {
+        PointFeatures { bands: self.point_bands, depth: false }
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         check_width(self.d_model, self.heads)?;
         if self.points == 0 || self.point_tokens == 0 || self.layers == 0 || self.mlp_ratio == 0 {
@@ -171,6 +177,11 @@ impl DenoiserConfig {
 pub struct DirectConfig {
     pub points: usize,
     pub point_bands: usize,
+    /// Each point also carries its depth and medial point ([`PointFeatures::depth`]). A run can
+    /// grow their embedding onto a trained encoder without them (`train.init_from`): it starts at
+    /// zero.
+    #[serde(default)]
+    pub point_depth: bool,
     pub d_model: usize,
     pub heads: usize,
     /// Self-attention layers over the shape tokens (as many tokens as the ArAE's latent has).
@@ -195,6 +206,10 @@ pub struct DirectConfig {
 }
 
 impl DirectConfig {
+    pub fn point_features(&self) -> PointFeatures {
+        PointFeatures { bands: self.point_bands, depth: self.point_depth }
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         check_width(self.d_model, self.heads)?;
         if self.points == 0 || self.mlp_ratio == 0 {

@@ -146,7 +146,7 @@ impl Denoiser {
         let small = burn::module::Initializer::Normal { mean: 0.0, std: 0.02 };
         let model = Self {
             shape: PointEncoder::new(
-                config.point_bands,
+                config.point_features(),
                 d,
                 config.heads,
                 config.point_tokens,

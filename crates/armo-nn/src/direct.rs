@@ -28,7 +28,7 @@ impl DirectRigger {
     /// A fresh point encoder before `arae` (whose weights the caller chose).
     pub fn new(config: &DirectConfig, arae_config: &ArAeConfig, arae: ArAe, device: &Device) -> Self {
         let shape = PointEncoder::new(
-            config.point_bands,
+            config.point_features(),
             config.d_model,
             config.heads,
             arae_config.latent_tokens,
@@ -50,12 +50,12 @@ impl DirectRigger {
         Self { shape, to_latent, to_decoder, arae }
     }
 
-    /// The rigger with every part a run may grow silenced (point-encoder rereads, see
-    /// [`PointEncoder::with_silent_rereads`]; decoder shape reads, see
+    /// The rigger with every part a run may grow silenced (point-encoder rereads and depth
+    /// embedding, see [`PointEncoder::with_silent_growth`]; decoder shape reads, see
     /// [`ArAe::with_silent_shape_reads`]): a trained rigger that lacks some of them, loaded into
     /// this, computes what it did, and the parts it lacked start as the identity.
     pub fn with_silent_growth(mut self) -> Self {
-        self.shape = self.shape.with_silent_rereads();
+        self.shape = self.shape.with_silent_growth();
         self.arae = self.arae.with_silent_shape_reads();
         self
     }
@@ -63,7 +63,9 @@ impl DirectRigger {
     /// Whether the tensor at `path` belongs to a part a run may grow onto a trained rigger
     /// without it (see [`with_silent_growth`](Self::with_silent_growth)).
     pub fn is_growable(path: &str) -> bool {
-        ["shape.rereads.", "arae.shape_reads.", "to_decoder."].iter().any(|part| path.starts_with(part))
+        ["shape.rereads.", "shape.depth_embedding.", "arae.shape_reads.", "to_decoder."]
+            .iter()
+            .any(|part| path.starts_with(part))
     }
 
     /// The decoder's condition of point features `[B, N, F]`: the prefix latent `[B, M, C]`,
@@ -110,12 +112,11 @@ mod tests {
 
     use super::*;
     use crate::batch::Example;
-    use crate::points::point_feature_width;
-
-    fn config(point_rereads: usize, decoder_reads_shape: bool) -> DirectConfig {
+    fn config(point_rereads: usize, decoder_reads_shape: bool, point_depth: bool) -> DirectConfig {
         DirectConfig {
             points: 16,
             point_bands: 2,
+            point_depth,
             d_model: 16,
             heads: 2,
             point_layers: 1,
@@ -144,15 +145,20 @@ mod tests {
     fn a_rigger_grown_with_silent_parts_starts_as_the_one_it_grew_from() {
         let device = Device::flex();
         device.seed(3);
-        let trained = rigger(&config(0, false), &device);
+        let trained = rigger(&config(0, false, false), &device);
         let path = std::env::temp_dir().join(format!("armo-grown-{}.safetensors", std::process::id()));
         std::fs::write(&path, crate::weights_bytes(&trained).unwrap()).unwrap();
-        let points =
-            Tensor::<3>::random([2, 16, point_feature_width(2)], Distribution::Normal(0.0, 1.0), &device);
-        let before = logits(&trained, points.clone());
+        let with_depth = config(0, false, true).point_features();
+        let all_points =
+            Tensor::<3>::random([2, 16, with_depth.width()], Distribution::Normal(0.0, 1.0), &device);
+        let base_points = all_points.clone().slice([0..2, 0..16, 0..with_depth.base_width()]);
+        let before = logits(&trained, base_points.clone());
         let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
-        // Rereads alone, decoder shape reads alone, and both.
-        for grown_config in [config(2, false), config(0, true), config(2, true)] {
+        // Rereads alone, decoder shape reads alone, depth alone, and all three.
+        for grown_config in
+            [config(2, false, false), config(0, true, false), config(0, false, true), config(2, true, true)]
+        {
+            let points = if grown_config.point_depth { all_points.clone() } else { base_points.clone() };
             let load = |model| crate::load_grown_module(model, &path, DirectRigger::is_growable).unwrap();
             let (grown, mut grown_paths) = load(rigger(&grown_config, &device).with_silent_growth());
             let (loud, _) = load(rigger(&grown_config, &device));
@@ -182,7 +188,8 @@ mod tests {
         let device = Device::flex();
         device.seed(5);
         let arae_config = ArAeConfig::tiny();
-        let rigger = rigger(&DirectConfig { latent_loss: 1.0, ..config(1, true) }, &device);
+        let config = DirectConfig { latent_loss: 1.0, ..config(1, true, true) };
+        let rigger = rigger(&config, &device);
         // Chains of 1 to 4 joints: examples of different lengths, as training shards them.
         let examples: Vec<Example> = (1..=4usize)
             .map(|joints| {
@@ -196,8 +203,8 @@ mod tests {
                 Example::new(&skeleton, crate::ORDERING, arae_config.quantizer())
             })
             .collect();
-        let points =
-            Tensor::<3>::random([4, 16, point_feature_width(2)], Distribution::Normal(0.0, 1.0), &device);
+        let width = config.point_features().width();
+        let points = Tensor::<3>::random([4, 16, width], Distribution::Normal(0.0, 1.0), &device);
         let [m, c] = [arae_config.latent_tokens, arae_config.latent_channels];
         let latents = Tensor::<3>::random([4, m, c], Distribution::Normal(0.0, 1.0), &device);
         let stats = LatentStats { mean: vec![0.1; c], std: vec![2.0; c] };

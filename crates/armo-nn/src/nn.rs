@@ -113,7 +113,7 @@ impl Mlp {
 }
 
 /// `linear` with every weight and bias zero: a residual branch that ends in it adds nothing.
-fn zeroed(linear: Linear) -> Linear {
+pub(crate) fn zeroed(linear: Linear) -> Linear {
     Linear {
         weight: linear.weight.map(|w| w.zeros_like()),
         bias: linear.bias.map(|b| b.map(|b| b.zeros_like())),

@@ -3,7 +3,9 @@
 //!
 //! The paper freezes a pre-trained ShapeLLM/ReCon++ encoder, which armo cannot download; this
 //! one is trained with the denoiser: Fourier-embedded xyz plus the normal, learnable queries
-//! that cross-attend to the points, then self-attention among the queries.
+//! that cross-attend to the points, then self-attention among the queries. Optionally each point
+//! also carries its depth (the part's thickness behind it) and the medial point halfway through:
+//! local structure a global read of the points does not give directly.
 
 use armo_core::{Mesh, Vec3};
 use burn::module::{Module, Param};
@@ -13,21 +15,57 @@ use burn::tensor::{Device, Tensor, TensorData};
 use crate::features::{fourier_features, fourier_width};
 use crate::nn::{Block, CrossBlock};
 
-/// Surface points of a mesh in model space, each with its unit normal.
+/// Surface points of a mesh in model space, each with its unit normal and its
+/// [depth](armo_geom::SurfaceQuery::depth).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointCloud {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
+    pub depths: Vec<f32>,
 }
+
+/// What the point encoder reads of each point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointFeatures {
+    /// Sin/cos frequency bands per coordinate.
+    pub bands: usize,
+    /// Whether the depth and the medial point (embedded with the same bands) follow.
+    pub depth: bool,
+}
+
+impl PointFeatures {
+    /// Features of xyz and the normal, which every encoder reads.
+    pub fn base_width(&self) -> usize {
+        fourier_width(3, self.bands) + 3
+    }
+
+    /// Features of the depth and the medial point, 0 without them.
+    pub fn depth_width(&self) -> usize {
+        if self.depth { fourier_width(3, self.bands) + 1 } else { 0 }
+    }
+
+    pub fn width(&self) -> usize {
+        self.base_width() + self.depth_width()
+    }
+}
+
+/// Farthest a depth is looked for: the diagonal of model space's [-1, 1] box is 2√3, and a part
+/// thicker than 2 is the whole model.
+const MAX_DEPTH: f32 = 2.0;
 
 impl PointCloud {
     /// `count` area-weighted points of `mesh` (already in model space) for `seed`; `None` when
     /// the mesh has no area.
     pub fn sample(mesh: &Mesh, count: usize, seed: u64) -> Option<Self> {
         let points = armo_geom::sample_surface(mesh, count, seed)?;
+        let depths = match armo_geom::SurfaceQuery::new(mesh) {
+            Some(query) => points.iter().map(|p| query.depth(p, MAX_DEPTH)).collect(),
+            None => vec![0.0; points.len()],
+        };
         Some(Self {
             positions: points.iter().map(|p| p.position).collect(),
             normals: points.iter().map(|p| p.normal).collect(),
+            depths,
         })
     }
 
@@ -36,10 +74,11 @@ impl PointCloud {
         Self {
             positions: clouds.iter().flat_map(|c| c.positions.iter().copied()).collect(),
             normals: clouds.iter().flat_map(|c| c.normals.iter().copied()).collect(),
+            depths: clouds.iter().flat_map(|c| c.depths.iter().copied()).collect(),
         }
     }
 
-    /// Left–right mirror (x → −x), as the skeleton's mirror augmentation does.
+    /// Left–right mirror (x → −x), as the skeleton's mirror augmentation does (depths stay).
     pub fn mirrored(mut self) -> Self {
         for p in self.positions.iter_mut().chain(self.normals.iter_mut()) {
             p.x = -p.x;
@@ -56,27 +95,28 @@ impl PointCloud {
     }
 
     /// Appends each point's features: for each coordinate x, x and sin/cos(2^k·π·x); then
-    /// the normal.
-    pub fn features(&self, bands: usize, out: &mut Vec<f32>) {
-        for (p, n) in self.positions.iter().zip(&self.normals) {
-            fourier_features(&p.to_array(), bands, out);
+    /// the normal; then, if `features.depth`, the medial point's coordinates so embedded, and
+    /// the depth.
+    pub fn features(&self, features: PointFeatures, out: &mut Vec<f32>) {
+        for ((p, n), &depth) in self.positions.iter().zip(&self.normals).zip(&self.depths) {
+            fourier_features(&p.to_array(), features.bands, out);
             out.extend(n.to_array());
+            if features.depth {
+                fourier_features(&(*p - *n * (depth / 2.0)).to_array(), features.bands, out);
+                out.push(depth);
+            }
         }
     }
 }
 
-pub fn point_feature_width(bands: usize) -> usize {
-    fourier_width(3, bands) + 3
-}
-
 /// Features `[B, N, F]` of equally sized point clouds.
-pub fn point_batch(clouds: &[&PointCloud], bands: usize, device: &Device) -> Tensor<3> {
+pub fn point_batch(clouds: &[&PointCloud], features: PointFeatures, device: &Device) -> Tensor<3> {
     let n = clouds.first().map_or(0, |c| c.len());
     assert!(clouds.iter().all(|c| c.len() == n), "point clouds of one batch have one size");
-    let width = point_feature_width(bands);
+    let width = features.width();
     let mut data = Vec::with_capacity(clouds.len() * n * width);
     for cloud in clouds {
-        cloud.features(bands, &mut data);
+        cloud.features(features, &mut data);
     }
     Tensor::from_data(TensorData::new(data, [clouds.len(), n, width]), device)
 }
@@ -87,6 +127,9 @@ pub fn point_batch(clouds: &[&PointCloud], bands: usize, device: &Device) -> Ten
 #[derive(Module, Debug)]
 pub struct PointEncoder {
     embedding: Linear,
+    /// The depth features' embedding, added to the base features' (so it can be grown onto a
+    /// trained encoder: zeroed, it adds nothing).
+    depth_embedding: Option<Linear>,
     queries: Param<Tensor<2>>,
     cross: CrossBlock,
     blocks: Vec<Block>,
@@ -103,7 +146,7 @@ struct Reread {
 
 impl PointEncoder {
     pub fn new(
-        bands: usize,
+        features: PointFeatures,
         d: usize,
         heads: usize,
         tokens: usize,
@@ -113,7 +156,10 @@ impl PointEncoder {
     ) -> Self {
         let small = burn::module::Initializer::Normal { mean: 0.0, std: 0.02 };
         Self {
-            embedding: LinearConfig::new(point_feature_width(bands), d).init(device),
+            embedding: LinearConfig::new(features.base_width(), d).init(device),
+            depth_embedding: features
+                .depth
+                .then(|| LinearConfig::new(features.depth_width(), d).init(device)),
             queries: small.init([tokens, d], device),
             cross: CrossBlock::new(d, heads, mlp_ratio, device),
             blocks: (0..layers).map(|_| Block::new(d, heads, mlp_ratio, device)).collect(),
@@ -136,9 +182,10 @@ impl PointEncoder {
         self
     }
 
-    /// The encoder with its rereads [silenced](Block::silenced): it computes what the encoder
-    /// without them does, so rereads can be grown onto a trained encoder.
-    pub fn with_silent_rereads(mut self) -> Self {
+    /// The encoder with its rereads [silenced](Block::silenced) and its depth embedding zeroed:
+    /// it computes what the encoder without them does, so they can be grown onto a trained one.
+    pub fn with_silent_growth(mut self) -> Self {
+        self.depth_embedding = self.depth_embedding.map(crate::nn::zeroed);
         self.rereads = std::mem::take(&mut self.rereads)
             .into_iter()
             .map(|r| Reread {
@@ -150,9 +197,16 @@ impl PointEncoder {
     }
 
     pub fn forward(&self, features: Tensor<3>) -> Tensor<3> {
-        let [b, _, _] = features.dims();
+        let [b, n, width] = features.dims();
         let [q, d] = self.queries.dims();
-        let points = self.embedding.forward(features);
+        let base = self.embedding.weight.dims()[0];
+        let points = match &self.depth_embedding {
+            Some(depth) => {
+                let local = features.clone().slice([0..b, 0..n, base..width]);
+                self.embedding.forward(features.slice([0..b, 0..n, 0..base])) + depth.forward(local)
+            }
+            None => self.embedding.forward(features),
+        };
         let queries = self.queries.val().reshape([1, q, d]).repeat_dim(0, b);
         let mut h = self.cross.forward(queries, points.clone(), None);
         for block in &self.blocks {
@@ -174,11 +228,34 @@ mod tests {
 
     #[test]
     fn merged_clouds_keep_every_point_with_its_normal_in_order() {
-        let cloud =
-            |x: f32| PointCloud { positions: vec![Vec3::new(x, 0.0, 0.0)], normals: vec![Vec3::Y * x] };
+        let cloud = |x: f32| PointCloud {
+            positions: vec![Vec3::new(x, 0.0, 0.0)],
+            normals: vec![Vec3::Y * x],
+            depths: vec![x / 10.0],
+        };
         let merged = PointCloud::merged(&[cloud(1.0), cloud(2.0), cloud(3.0)]);
         assert_eq!(merged.positions, [1.0, 2.0, 3.0].map(|x| Vec3::new(x, 0.0, 0.0)));
         assert_eq!(merged.normals, [1.0, 2.0, 3.0].map(|x| Vec3::Y * x));
+        assert_eq!(merged.depths, [0.1, 0.2, 0.3]);
         assert_eq!(PointCloud::merged(&[cloud(1.0)]), cloud(1.0), "one cloud is itself");
+    }
+
+    #[test]
+    fn depth_features_follow_the_base_ones_and_place_the_medial_point_inside() {
+        let cloud = PointCloud {
+            positions: vec![Vec3::new(0.5, 0.2, 0.0)],
+            normals: vec![Vec3::Y],
+            depths: vec![0.4],
+        };
+        let (mut base, mut all) = (Vec::new(), Vec::new());
+        cloud.features(PointFeatures { bands: 2, depth: false }, &mut base);
+        let with_depth = PointFeatures { bands: 2, depth: true };
+        cloud.features(with_depth, &mut all);
+        assert_eq!((base.len(), all.len()), (with_depth.base_width(), with_depth.width()));
+        assert_eq!(all[..base.len()], base[..], "the base features come first, unchanged");
+        let mut medial = Vec::new();
+        fourier_features(&[0.5, 0.0, 0.0], 2, &mut medial);
+        medial.push(0.4);
+        assert_eq!(all[base.len()..], medial[..]);
     }
 }

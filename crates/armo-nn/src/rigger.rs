@@ -17,7 +17,7 @@ use crate::config::{ArAeConfig, DenoiserConfig, DirectConfig};
 use crate::decode::{DecodeOptions, Sampling, decode, decode_rows};
 use crate::diffusion::{Denoiser, LatentStats, SamplerOptions, Schedule, sample};
 use crate::direct::DirectRigger;
-use crate::points::{PointCloud, point_batch};
+use crate::points::{PointCloud, PointFeatures, point_batch};
 use crate::weights::load_module_bytes;
 use crate::{ArAe, NetworkError};
 
@@ -76,9 +76,9 @@ impl std::ops::AddAssign for NetworkTiming {
 pub struct Rigger {
     network: Network,
     pub arae_config: ArAeConfig,
-    /// Surface points the network reads, and their frequency bands.
+    /// Surface points the network reads, and what it reads of each.
     pub points: usize,
-    point_bands: usize,
+    point_features: PointFeatures,
 }
 
 /// The two variants (see [`crate::diffusion`] and [`crate::direct`]).
@@ -121,7 +121,7 @@ impl Rigger {
         let device = Device::flex();
         let arae = ArAe::new(&arae_config, &device);
         let weights_name = format!("{name}/{WEIGHTS}");
-        let (network, points, point_bands) = match model {
+        let (network, points, point_features) = match model {
             ModelConfig::Diffusion(config) => {
                 config.validate().map_err(|e| fail(CONFIG, e))?;
                 config.fits(&arae_config).map_err(|e| fail(CONFIG, e))?;
@@ -134,21 +134,21 @@ impl Rigger {
                 let denoiser =
                     load_module_bytes(Denoiser::new(&config, &device), files.weights, &weights_name)?;
                 let schedule = Schedule::cosine(config.timesteps);
-                let (points, bands) = (config.points, config.point_bands);
+                let (points, features) = (config.points, config.point_features());
                 (
                     Network::Diffusion(Box::new(DiffusionParts { arae, denoiser, config, stats, schedule })),
                     points,
-                    bands,
+                    features,
                 )
             }
             ModelConfig::Direct(config) => {
                 config.validate().map_err(|e| fail(CONFIG, e))?;
                 let direct = DirectRigger::new(&config, &arae_config, arae, &device);
                 let direct = load_module_bytes(direct, files.weights, &weights_name)?;
-                (Network::Direct(Box::new(direct)), config.points, config.point_bands)
+                (Network::Direct(Box::new(direct)), config.points, config.point_features())
             }
         };
-        Ok(Self { network, arae_config, points, point_bands })
+        Ok(Self { network, arae_config, points, point_features })
     }
 
     /// Which variant this is: "diffusion" or "direct".
@@ -176,7 +176,7 @@ impl Rigger {
         let start = Instant::now();
         let device = Device::flex();
         let shares = candidates_per_cloud(options.candidates.max(1), clouds.len());
-        let points = point_batch(&clouds[..shares.len()], self.point_bands, &device);
+        let points = point_batch(&clouds[..shares.len()], self.point_features, &device);
         let vocab = self.arae_config.vocab();
         // Row i of the encoder's batch, repeated as often as `counts` says.
         let rows = |counts: &[usize]| -> Tensor<1, Int> {

@@ -147,7 +147,7 @@ pub fn denoiser(run: &crate::rig::RigRunConfig, steps: usize) -> DenoiserBench {
             let n = chunk.len();
             let dims = [n, config.latent_tokens, config.latent_channels];
             DiffusionBatch {
-                points: armo_nn::points::point_batch(&clouds, config.point_bands, &device),
+                points: armo_nn::points::point_batch(&clouds, config.point_features(), &device),
                 latents: gaussian(dims, i as u64, &device),
                 noise: gaussian(dims, 100 + i as u64, &device),
                 times: (0..n).map(|k| 1 + (k * 37) % config.timesteps).collect(),

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use armo_core::LabelledModel;
-use armo_nn::points::point_batch;
+use armo_nn::points::{PointFeatures, point_batch};
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, LATENT_STATS};
 use armo_nn::{
     ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, DirectConfig,
@@ -329,9 +329,9 @@ impl FrozenArAe {
     }
 }
 
-fn point_features(shapes: &[HeldOutShape], bands: usize, device: &Device) -> Tensor<3> {
+fn point_features(shapes: &[HeldOutShape], features: PointFeatures, device: &Device) -> Tensor<3> {
     let clouds: Vec<&PointCloud> = shapes.iter().map(|s| &s.cloud).collect();
-    point_batch(&clouds, bands, device)
+    point_batch(&clouds, features, device)
 }
 
 /// The diffusion rigger as a [`Task`] for the training loop.
@@ -366,7 +366,7 @@ impl<'a> RigTask<'a> {
             .collect();
         let clouds: Vec<&PointCloud> = examples.iter().map(|e| &e.cloud).collect();
         DiffusionBatch {
-            points: point_batch(&clouds, self.run.model.point_bands, device),
+            points: point_batch(&clouds, self.run.model.point_features(), device),
             latents: Tensor::from_data(latents, device),
             noise: Tensor::from_data(TensorData::new(noise, [b, m, c]), device),
             times,
@@ -377,7 +377,7 @@ impl<'a> RigTask<'a> {
     /// Skeleton tokens the rigger decodes for each shape (DDIM, greedy, one candidate).
     fn rig_tokens(&self, denoiser: &Denoiser, shapes: &[HeldOutShape]) -> Vec<Vec<u32>> {
         let shape =
-            denoiser.shape_tokens(point_features(shapes, self.run.model.point_bands, &Device::flex()));
+            denoiser.shape_tokens(point_features(shapes, self.run.model.point_features(), &Device::flex()));
         let latent = armo_nn::diffusion::sample(
             denoiser,
             shape,
@@ -569,7 +569,7 @@ impl Task for DirectTask<'_> {
                 Tensor::from_data(target.into_data(), device)
             });
             DirectShard {
-                points: point_batch(&clouds, self.run.model.point_bands, device),
+                points: point_batch(&clouds, self.run.model.point_features(), device),
                 tokens: Batch::new(&skeletons, config.vocab(), config.frequency_bands, device),
                 latents,
             }
@@ -586,7 +586,7 @@ impl Task for DirectTask<'_> {
     fn validate(&self, model: &DirectRigger) -> Vec<ValidationScore> {
         self.frozen.validate(self.validation, |shapes| {
             let condition =
-                model.condition(point_features(shapes, self.run.model.point_bands, &Device::flex()));
+                model.condition(point_features(shapes, self.run.model.point_features(), &Device::flex()));
             let options = DecodeOptions::greedy(self.run.data.max_joints);
             armo_nn::decode(&model.arae, condition, self.frozen.config.vocab(), &options)
         })

@@ -30,7 +30,7 @@ fn shape(k: usize, points: usize) -> PointCloud {
                     )
         })
         .collect();
-    PointCloud { positions, normals: vec![Vec3::Y; points] }
+    PointCloud { positions, normals: vec![Vec3::Y; points], depths: vec![0.0; points] }
 }
 
 fn config() -> DenoiserConfig {
@@ -58,7 +58,7 @@ fn a_tiny_denoiser_learns_four_latents_from_their_shapes() {
     let (mut first, mut last) = (None, 0.0);
     for step in 0..600u64 {
         let batch = DiffusionBatch {
-            points: point_batch(&clouds, config.point_bands, &device),
+            points: point_batch(&clouds, config.point_features(), &device),
             latents: Tensor::from_data(targets.clone().into_data(), &device),
             noise: gaussian([4, m, c], 1000 + step, &device),
             times: (0..4).map(|_| rng.random_range(1..=config.timesteps)).collect(),
@@ -74,7 +74,7 @@ fn a_tiny_denoiser_learns_four_latents_from_their_shapes() {
     assert!(last < first / 4.0, "loss {first} → {last}");
     let model = model.valid();
     let cpu = Device::flex();
-    let shape_tokens = model.shape_tokens(point_batch(&clouds, config.point_bands, &cpu));
+    let shape_tokens = model.shape_tokens(point_batch(&clouds, config.point_features(), &cpu));
     let options = SamplerOptions { steps: 20, guidance: 1.0, seed: 3 };
     let sampled = sample(&model, shape_tokens, [m, c], &schedule, &options);
     let error = mean_square(sampled.clone(), targets.clone());
@@ -97,7 +97,7 @@ fn sampling_is_deterministic_per_seed() {
     let model = Denoiser::new(&config, &device);
     let schedule = Schedule::cosine(config.timesteps);
     let cloud = shape(1, config.points);
-    let tokens = || model.shape_tokens(point_batch(&[&cloud], config.point_bands, &device));
+    let tokens = || model.shape_tokens(point_batch(&[&cloud], config.point_features(), &device));
     let draw = |seed, guidance| {
         let options = SamplerOptions { steps: 8, guidance, seed };
         sample(&model, tokens(), [config.latent_tokens, config.latent_channels], &schedule, &options)
