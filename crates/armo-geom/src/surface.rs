@@ -34,9 +34,11 @@ impl SurfaceQuery {
 
     /// How far the surface reaches behind `point` along its normal: the distance along
     /// −normal to the opposite side (the part's local thickness, so `point − normal·depth/2`
-    /// lies near the medial axis). Where −normal leaves the mesh (normals wound outside in), the
+    /// lies near the medial axis). Where −normal meets nothing (normals wound outside in), the
     /// depth is the distance along +normal, negated, so that same formula still finds the middle;
-    /// 0 where neither ray hits within `max` (an open sheet).
+    /// 0 where neither ray hits within `max`. A hint, not a measurement: on an open sheet beside
+    /// another part, or a mesh wound outside in with neighbours, the ray crosses the gap between
+    /// parts instead (the orientation is judged per point, not per mesh).
     pub fn depth(&self, point: &SurfacePoint, max: f32) -> f32 {
         // Start just off the surface so the ray does not hit the point's own triangle.
         let offset = 1e-4 * max;

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::points::PointFeatures;
+use crate::points::{PointFeatures, Sampling};
 
 /// The ArAE's sizes (paper §4.2, Fig. 3a).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -133,6 +133,10 @@ impl DenoiserConfig {
         PointFeatures { bands: self.point_bands, depth: false }
     }
 
+    pub fn sampling(&self) -> Sampling {
+        Sampling { points: self.points, depth: false }
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         check_width(self.d_model, self.heads)?;
         if self.points == 0 || self.point_tokens == 0 || self.layers == 0 || self.mlp_ratio == 0 {
@@ -208,6 +212,10 @@ pub struct DirectConfig {
 impl DirectConfig {
     pub fn point_features(&self) -> PointFeatures {
         PointFeatures { bands: self.point_bands, depth: self.point_depth }
+    }
+
+    pub fn sampling(&self) -> Sampling {
+        Sampling { points: self.points, depth: self.point_depth }
     }
 
     pub fn validate(&self) -> Result<(), String> {

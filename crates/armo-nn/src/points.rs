@@ -8,6 +8,7 @@
 //! local structure a global read of the points does not give directly.
 
 use armo_core::{Mesh, Vec3};
+use armo_geom::SurfacePoint;
 use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::{Device, Tensor, TensorData};
@@ -15,13 +16,29 @@ use burn::tensor::{Device, Tensor, TensorData};
 use crate::features::{fourier_features, fourier_width};
 use crate::nn::{Block, CrossBlock};
 
-/// Surface points of a mesh in model space, each with its unit normal and its
-/// [depth](armo_geom::SurfaceQuery::depth).
+/// Surface points of a mesh in model space, each with its unit normal and, for networks that
+/// read them, its [depth](armo_geom::SurfaceQuery::depth).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointCloud {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
-    pub depths: Vec<f32>,
+    pub depths: Option<Vec<f32>>,
+}
+
+/// How a network samples a shape's surface: how many points, and whether with their depths
+/// (a ray cast each, which networks without depth features do not pay for).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampling {
+    pub points: usize,
+    pub depth: bool,
+}
+
+impl Sampling {
+    /// The cloud of `mesh` (in model space) for `seed`; `None` when the mesh has no area.
+    pub fn cloud(&self, mesh: &Mesh, seed: u64) -> Option<PointCloud> {
+        let cloud = PointCloud::sample(mesh, self.points, seed)?;
+        Some(if self.depth { cloud.with_depths(mesh) } else { cloud })
+    }
 }
 
 /// What the point encoder reads of each point.
@@ -54,19 +71,30 @@ impl PointFeatures {
 const MAX_DEPTH: f32 = 2.0;
 
 impl PointCloud {
-    /// `count` area-weighted points of `mesh` (already in model space) for `seed`; `None` when
-    /// the mesh has no area.
+    /// `count` area-weighted points of `mesh` (already in model space) for `seed`, without
+    /// depths; `None` when the mesh has no area.
     pub fn sample(mesh: &Mesh, count: usize, seed: u64) -> Option<Self> {
         let points = armo_geom::sample_surface(mesh, count, seed)?;
-        let depths = match armo_geom::SurfaceQuery::new(mesh) {
-            Some(query) => points.iter().map(|p| query.depth(p, MAX_DEPTH)).collect(),
-            None => vec![0.0; points.len()],
-        };
         Some(Self {
             positions: points.iter().map(|p| p.position).collect(),
             normals: points.iter().map(|p| p.normal).collect(),
-            depths,
+            depths: None,
         })
+    }
+
+    /// The cloud with each point's depth in `mesh`, the mesh it was sampled from.
+    pub fn with_depths(mut self, mesh: &Mesh) -> Self {
+        let depths = match armo_geom::SurfaceQuery::new(mesh) {
+            Some(query) => self
+                .positions
+                .iter()
+                .zip(&self.normals)
+                .map(|(&position, &normal)| query.depth(&SurfacePoint { position, normal }, MAX_DEPTH))
+                .collect(),
+            None => vec![0.0; self.len()],
+        };
+        self.depths = Some(depths);
+        self
     }
 
     /// The points of `clouds` in order, one cloud: several samplings of a surface read together.
@@ -74,7 +102,7 @@ impl PointCloud {
         Self {
             positions: clouds.iter().flat_map(|c| c.positions.iter().copied()).collect(),
             normals: clouds.iter().flat_map(|c| c.normals.iter().copied()).collect(),
-            depths: clouds.iter().flat_map(|c| c.depths.iter().copied()).collect(),
+            depths: clouds.iter().map(|c| c.depths.clone()).collect::<Option<Vec<_>>>().map(|d| d.concat()),
         }
     }
 
@@ -96,12 +124,14 @@ impl PointCloud {
 
     /// Appends each point's features: for each coordinate x, x and sin/cos(2^k·π·x); then
     /// the normal; then, if `features.depth`, the medial point's coordinates so embedded, and
-    /// the depth.
+    /// the depth (which the cloud must then have).
     pub fn features(&self, features: PointFeatures, out: &mut Vec<f32>) {
-        for ((p, n), &depth) in self.positions.iter().zip(&self.normals).zip(&self.depths) {
+        for (i, (p, n)) in self.positions.iter().zip(&self.normals).enumerate() {
             fourier_features(&p.to_array(), features.bands, out);
             out.extend(n.to_array());
             if features.depth {
+                let depth =
+                    self.depths.as_ref().expect("a cloud read with its depths was sampled with them")[i];
                 fourier_features(&(*p - *n * (depth / 2.0)).to_array(), features.bands, out);
                 out.push(depth);
             }
@@ -231,12 +261,18 @@ mod tests {
         let cloud = |x: f32| PointCloud {
             positions: vec![Vec3::new(x, 0.0, 0.0)],
             normals: vec![Vec3::Y * x],
-            depths: vec![x / 10.0],
+            depths: Some(vec![x / 10.0]),
         };
         let merged = PointCloud::merged(&[cloud(1.0), cloud(2.0), cloud(3.0)]);
         assert_eq!(merged.positions, [1.0, 2.0, 3.0].map(|x| Vec3::new(x, 0.0, 0.0)));
         assert_eq!(merged.normals, [1.0, 2.0, 3.0].map(|x| Vec3::Y * x));
-        assert_eq!(merged.depths, [0.1, 0.2, 0.3]);
+        assert_eq!(merged.depths, Some(vec![0.1, 0.2, 0.3]));
+        let without = PointCloud { depths: None, ..cloud(4.0) };
+        assert_eq!(
+            PointCloud::merged(&[cloud(1.0), without]).depths,
+            None,
+            "depths of some points only are none"
+        );
         assert_eq!(PointCloud::merged(&[cloud(1.0)]), cloud(1.0), "one cloud is itself");
     }
 
@@ -245,7 +281,7 @@ mod tests {
         let cloud = PointCloud {
             positions: vec![Vec3::new(0.5, 0.2, 0.0)],
             normals: vec![Vec3::Y],
-            depths: vec![0.4],
+            depths: Some(vec![0.4]),
         };
         let (mut base, mut all) = (Vec::new(), Vec::new());
         cloud.features(PointFeatures { bands: 2, depth: false }, &mut base);

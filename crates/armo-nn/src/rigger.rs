@@ -151,6 +151,11 @@ impl Rigger {
         Ok(Self { network, arae_config, points, point_features })
     }
 
+    /// Whether the network reads each point's depth ([`Sampling::depth`](crate::points::Sampling)).
+    pub fn reads_depth(&self) -> bool {
+        self.point_features.depth
+    }
+
     /// Which variant this is: "diffusion" or "direct".
     pub fn variant(&self) -> &'static str {
         match self.network {

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use armo_core::{Mesh, Normalization, Quat, Skeleton, Vec3, nearest_point};
 use armo_geom::segment::segment_distance;
+use armo_nn::points::Sampling;
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
 use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};
 use armo_tokens::{Strictness, detokenize};
@@ -217,8 +218,9 @@ impl Learned {
     ) -> Result<Option<(f32, Skeleton)>, RigError> {
         let start = Instant::now();
         // A cloud with no candidate to give is not sampled.
+        let sampling = Sampling { points: self.points, depth: self.rigger.reads_depth() };
         let clouds = (0..armo_nn::rigger::candidates_per_cloud(count, self.clouds).len())
-            .map(|i| PointCloud::sample(&view.mesh, self.points, cloud_seed(self.point_seed, i)))
+            .map(|i| sampling.cloud(&view.mesh, cloud_seed(self.point_seed, i)))
             .collect::<Option<Vec<_>>>()
             .ok_or(RigError::NoSurface)?;
         timing.points += start.elapsed();

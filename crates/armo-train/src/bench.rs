@@ -130,7 +130,7 @@ pub fn denoiser(run: &crate::rig::RigRunConfig, steps: usize) -> DenoiserBench {
 
     let config = &run.model;
     let data =
-        crate::rig::RigTrainingSet::new(run.data.clone(), config.points, Default::default(), Vec::new());
+        crate::rig::RigTrainingSet::new(run.data.clone(), config.sampling(), Default::default(), Vec::new());
     let b = run.train.batch_size;
     let start = Instant::now();
     let examples = data.batch(run.train.seed, 1, b);

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use armo_core::LabelledModel;
-use armo_nn::points::{PointFeatures, point_batch};
+use armo_nn::points::{PointFeatures, Sampling, point_batch};
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, LATENT_STATS};
 use armo_nn::{
     ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, DirectConfig,
@@ -133,7 +133,7 @@ pub struct RigExample {
 pub struct RigTrainingSet {
     config: RigDataConfig,
     synth: SynthConfig,
-    points: usize,
+    sampling: Sampling,
     quantizer: armo_tokens::Quantizer,
     /// Real training models, drawn class-balanced.
     real: RealSampler,
@@ -142,7 +142,7 @@ pub struct RigTrainingSet {
 impl RigTrainingSet {
     pub fn new(
         config: RigDataConfig,
-        points: usize,
+        sampling: Sampling,
         quantizer: armo_tokens::Quantizer,
         real: Vec<LabelledModel>,
     ) -> Self {
@@ -160,7 +160,7 @@ impl RigTrainingSet {
             ..SynthConfig::default()
         };
         let real = RealSampler::new(real, config.balance);
-        Self { config, synth, points, quantizer, real }
+        Self { config, synth, sampling, quantizer, real }
     }
 
     pub fn real_models(&self) -> &RealSampler {
@@ -199,7 +199,7 @@ impl RigTrainingSet {
         };
         let reshape = Reshape { pose, part_scale: c.part_scale, axis_shrink: c.axis_shrink };
         let (mesh, mut skeleton) = reshaped_in_model_space(model, reshape, rng)?;
-        let mut cloud = PointCloud::sample(&mesh, self.points, rng.random())?;
+        let mut cloud = self.sampling.cloud(&mesh, rng.random())?;
         if skeleton.is_empty() || skeleton.len() > c.max_joints {
             return None;
         }
@@ -218,7 +218,7 @@ impl RigTrainingSet {
                 let category = Category::ALL[i % Category::ALL.len()];
                 let seed = HELD_OUT_SEED + i as u64;
                 let model = generate(category, seed, &self.synth).model;
-                HeldOutShape::new(format!("{} seed {seed}", category.as_str()), &model, self.points, seed)
+                HeldOutShape::new(format!("{} seed {seed}", category.as_str()), &model, self.sampling, seed)
             })
             .collect()
     }
@@ -232,11 +232,11 @@ pub struct HeldOutShape {
 }
 
 impl HeldOutShape {
-    /// `model` at rest in model space, `points` sampled from `seed`.
-    pub fn new(label: String, model: &armo_core::Model, points: usize, seed: u64) -> Option<Self> {
+    /// `model` at rest in model space, sampled as `sampling` says from `seed`.
+    pub fn new(label: String, model: &armo_core::Model, sampling: Sampling, seed: u64) -> Option<Self> {
         let mut rng = StdRng::seed_from_u64(seed);
         let (mesh, skeleton) = posed_in_model_space(model, None, &mut rng)?;
-        let cloud = PointCloud::sample(&mesh, points, seed)?;
+        let cloud = sampling.cloud(&mesh, seed)?;
         Some(Self { cloud, skeleton: HeldOut { label, skeleton } })
     }
 }
@@ -541,8 +541,8 @@ impl Task for DirectTask<'_> {
             weights,
         )?)
     }
-    /// A run with more point-encoder rereads, or decoder shape reads, than the one it starts from
-    /// grows them: they start as the identity, so the grown rigger begins as the trained one and
+    /// A run with more point-encoder rereads, or decoder shape reads or point depth, than the one
+    /// it starts from grows them: they start as the identity, so the grown rigger begins as the trained one and
     /// learns what they add.
     fn init_model(&self, weights: &Path, device: &Device) -> Result<(DirectRigger, Vec<String>), TrainError> {
         let arae = ArAe::new(&self.frozen.config, device);

@@ -30,7 +30,7 @@ fn shape(k: usize, points: usize) -> PointCloud {
                     )
         })
         .collect();
-    PointCloud { positions, normals: vec![Vec3::Y; points], depths: vec![0.0; points] }
+    PointCloud { positions, normals: vec![Vec3::Y; points], depths: None }
 }
 
 fn config() -> DenoiserConfig {

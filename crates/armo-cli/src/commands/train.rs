@@ -135,19 +135,19 @@ struct RigArgs {
 
 fn train_rig(RigArgs { run: args }: RigArgs) -> Result<()> {
     let run = AnyRigRun::load(&args.config)?;
-    let (arae_path, data_config, points, train_config) = match &run {
-        AnyRigRun::Diffusion(r) => (&r.arae, &r.data, r.model.points, &r.train),
-        AnyRigRun::Direct(r) => (&r.arae, &r.data, r.model.points, &r.train),
+    let (arae_path, data_config, sampling, train_config) = match &run {
+        AnyRigRun::Diffusion(r) => (&r.arae, &r.data, r.model.sampling(), &r.train),
+        AnyRigRun::Direct(r) => (&r.arae, &r.data, r.model.sampling(), &r.train),
     };
     let (train, test) = real_models(args.data.as_deref())?;
     let arae = RunConfig::load(&armo_train::RunDir::new(std::path::Path::new(arae_path)).config())?;
-    let data = RigTrainingSet::new(data_config.clone(), points, arae.model.quantizer(), train);
+    let data = RigTrainingSet::new(data_config.clone(), sampling, arae.model.quantizer(), train);
     eprintln!("real models drawn by category: {}", data.real_models().summary());
     let count = train_config.validation_skeletons;
     let real: Vec<HeldOutShape> = test
         .iter()
         .enumerate()
-        .filter_map(|(i, m)| HeldOutShape::new(format!("{} rest", m.id), &m.model, points, i as u64))
+        .filter_map(|(i, m)| HeldOutShape::new(format!("{} rest", m.id), &m.model, sampling, i as u64))
         .filter(|s| s.skeleton.skeleton.len() <= data_config.max_joints)
         .take(count)
         .collect();
