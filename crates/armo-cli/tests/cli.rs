@@ -289,15 +289,16 @@ fn train_a_tiny_rigger_then_rig_a_file_and_a_folder_with_it() {
 }
 
 /// A tiny direct-variant rig run config: `rereads` further reads of the points, a decoder that
-/// reads the shape tokens when `decoder_reads_shape`, 2 steps, from `init_from` when given (what
-/// it grows then learns at 10× the rate).
-fn tiny_direct(arae: &Path, rereads: usize, decoder_reads_shape: bool, init_from: Option<&Path>) -> String {
+/// reads the shape tokens and points that carry their depth when `shape_and_depth`, 2 steps, from
+/// `init_from` when given (what it grows then learns at 10× the rate).
+fn tiny_direct(arae: &Path, rereads: usize, shape_and_depth: bool, init_from: Option<&Path>) -> String {
     let init = init_from
         .map_or(String::new(), |p| format!(r#", "init_from": {p:?}, "grown_learning_rate_scale": 10.0"#));
     format!(
         r#"{{
   "model": {{ "points": 64, "point_bands": 2, "d_model": 16, "heads": 2, "point_layers": 1,
-             "point_rereads": {rereads}, "decoder_reads_shape": {decoder_reads_shape}, "mlp_ratio": 2,
+             "point_rereads": {rereads}, "decoder_reads_shape": {shape_and_depth},
+             "point_depth": {shape_and_depth}, "mlp_ratio": 2,
              "latent_loss": 1.0 }},
   "arae": {arae:?},
   "data": {{ "real_fraction": 0.0, "pose_probability": 0.5, "pose_max_degrees": 20.0, "max_joints": 24,
@@ -311,7 +312,7 @@ fn tiny_direct(arae: &Path, rereads: usize, decoder_reads_shape: bool, init_from
 }
 
 #[test]
-fn a_direct_rigger_grows_rereads_and_decoder_reads_from_a_trained_one_and_rigs() {
+fn a_direct_rigger_grows_rereads_decoder_reads_and_depth_from_a_trained_one_and_rigs() {
     let dir = tempfile::tempdir().unwrap();
     let arae = tiny_arae(dir.path());
     let train = |name: &str, config: String| {
