@@ -277,6 +277,31 @@ mod tests {
     }
 
     #[test]
+    fn a_sampling_casts_depths_only_for_networks_that_read_them() {
+        // A closed box, 2 × 2 wide and 0.4 thick, its faces wound outward.
+        let corner = |i: u32| {
+            Vec3::new(
+                [-1.0, 1.0][i as usize & 1],
+                [-1.0, 1.0][(i as usize >> 1) & 1],
+                [0.0, 0.4][i as usize >> 2],
+            )
+        };
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+        let mesh = Mesh::new((0..8).map(corner).collect(), triangles);
+        let plain = Sampling { points: 64, depth: false }.cloud(&mesh, 3).unwrap();
+        assert_eq!(plain, PointCloud::sample(&mesh, 64, 3).unwrap());
+        assert_eq!(plain.depths, None);
+        let deep = Sampling { points: 64, depth: true }.cloud(&mesh, 3).unwrap();
+        assert_eq!((&deep.positions, &deep.normals), (&plain.positions, &plain.normals));
+        // Through the box: 0.4 from the top or bottom, 2 from a side.
+        for (p, depth) in deep.positions.iter().zip(deep.depths.unwrap()) {
+            let expected = if p.z.abs() < 1e-5 || (p.z - 0.4).abs() < 1e-5 { 0.4 } else { 2.0 };
+            assert!((depth - expected).abs() < 1e-3, "{p}: {depth}");
+        }
+    }
+
+    #[test]
     fn depth_features_follow_the_base_ones_and_place_the_medial_point_inside() {
         let cloud = PointCloud {
             positions: vec![Vec3::new(0.5, 0.2, 0.0)],
