@@ -63,11 +63,11 @@ impl SurfaceQuery {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::voxel::tests::cube;
+    use armo_testkit::box_mesh;
 
     #[test]
     fn depth_is_the_thickness_behind_a_point_whichever_way_the_mesh_is_wound() {
-        let slab = cube(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.2));
+        let slab = box_mesh(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.2));
         let top = SurfacePoint { position: Vec3::new(0.3, -0.2, 0.2), normal: Vec3::Z };
         let side = SurfacePoint { position: Vec3::new(1.0, 0.5, 0.1), normal: Vec3::X };
         let query = SurfaceQuery::new(&slab).unwrap();

@@ -234,19 +234,10 @@ fn column_hit(p: &[[f32; 3]; 3], ub: f32, uc: f32) -> Option<(f32, i8)> {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
-    use super::*;
+mod tests {
+    use armo_testkit::box_mesh as cube;
 
-    /// A closed axis-aligned box mesh from `lo` to `hi`, outward-facing.
-    pub(crate) fn cube(lo: Vec3, hi: Vec3) -> Mesh {
-        let p = |x: bool, y: bool, z: bool| {
-            Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z })
-        };
-        let positions: Vec<Vec3> = (0..8).map(|i| p(i & 1 != 0, i & 2 != 0, i & 4 != 0)).collect();
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        Mesh::new(positions, triangles)
-    }
+    use super::*;
 
     #[test]
     fn a_cube_fills_and_two_overlapping_cubes_stay_solid() {

@@ -278,17 +278,8 @@ mod tests {
 
     #[test]
     fn a_sampling_casts_depths_only_for_networks_that_read_them() {
-        // A closed box, 2 × 2 wide and 0.4 thick, its faces wound outward.
-        let corner = |i: u32| {
-            Vec3::new(
-                [-1.0, 1.0][i as usize & 1],
-                [-1.0, 1.0][(i as usize >> 1) & 1],
-                [0.0, 0.4][i as usize >> 2],
-            )
-        };
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-        let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
-        let mesh = Mesh::new((0..8).map(corner).collect(), triangles);
+        // A closed box, 2 × 2 wide and 0.4 thick.
+        let mesh = armo_testkit::box_mesh(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.4));
         let plain = Sampling { points: 64, depth: false }.cloud(&mesh, 3).unwrap();
         assert_eq!(plain, PointCloud::sample(&mesh, 64, 3).unwrap());
         assert_eq!(plain.depths, None);

@@ -27,6 +27,17 @@ pub fn shared_manifest() -> Manifest {
     Manifest::read(&shared_rigged_dir()).expect("shared manifest reads")
 }
 
+/// A closed axis-aligned box mesh from `lo` to `hi`, outward-facing.
+pub fn box_mesh(lo: Vec3, hi: Vec3) -> Mesh {
+    let p = |x: bool, y: bool, z: bool| {
+        Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z })
+    };
+    let positions: Vec<Vec3> = (0..8).map(|i| p(i & 1 != 0, i & 2 != 0, i & 4 != 0)).collect();
+    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    Mesh::new(positions, triangles)
+}
+
 /// A box-section tube along +Y from 0 to `length` with `rings` cross-sections, rigged to a chain of
 /// `joints` joints with weights blended linearly between neighbouring joints.
 pub fn rigged_tube(length: f32, rings: usize, joints: usize) -> Model {

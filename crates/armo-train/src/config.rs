@@ -88,8 +88,8 @@ pub struct TrainConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_from: Option<String>,
     /// With `init_from`: the parts this run grows (absent from that run's weights: new rereads,
-    /// decoder shape reads, the point depth's embedding) learn at this multiple of the rate, so they can catch up with the
-    /// trained ones while those are only fine-tuned.
+    /// decoder shape reads, the point depth's embedding) learn at this multiple of the rate, so
+    /// they can catch up with the trained ones while those are only fine-tuned.
     #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
     pub grown_learning_rate_scale: f64,
 }

@@ -542,8 +542,8 @@ impl Task for DirectTask<'_> {
         )?)
     }
     /// A run with more point-encoder rereads, or decoder shape reads or point depth, than the one
-    /// it starts from grows them: they start as the identity, so the grown rigger begins as the trained one and
-    /// learns what they add.
+    /// it starts from grows them: they start as the identity, so the grown rigger begins as the
+    /// trained one and learns what they add.
     fn init_model(&self, weights: &Path, device: &Device) -> Result<(DirectRigger, Vec<String>), TrainError> {
         let arae = ArAe::new(&self.frozen.config, device);
         let model =
