@@ -40,6 +40,8 @@ pub struct SkeletonOptions {
     pub consensus: f32,
     /// Radius within which the picked skeleton's joints are averaged with the others' (0: off).
     pub refine: f32,
+    /// Largest turn (degrees) of the bones fitted to the mesh's pose (0: off; `Learned::pose_fit`).
+    pub pose_fit: f32,
     /// Sampling temperature of the candidates after the first (direct models).
     pub temperature: f32,
     /// DDIM steps.
@@ -64,6 +66,7 @@ impl Default for SkeletonOptions {
             joint_cost: armo_skeleton::learned::DEFAULT_JOINT_COST,
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
             refine: armo_skeleton::learned::DEFAULT_REFINE_RADIUS,
+            pose_fit: armo_skeleton::learned::DEFAULT_POSE_FIT,
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
             steps: sampler.steps,
             guidance: sampler.guidance,
@@ -102,6 +105,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     if !(0.0..=0.5).contains(&options.refine) {
         bail!("--refine must be between 0 and 0.5");
     }
+    if !(0.0..=45.0).contains(&options.pose_fit) {
+        bail!("--pose-fit must be between 0 and 45 (degrees)");
+    }
     if !(options.temperature > 0.0 && options.temperature <= 2.0) {
         bail!("--temperature must be above 0 and at most 2");
     }
@@ -130,6 +136,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.joint_cost = options.joint_cost;
     method.consensus = options.consensus;
     method.refine_radius = options.refine;
+    method.pose_fit = options.pose_fit;
     method.options.temperature = options.temperature;
     method.options.sampler =
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };

@@ -129,6 +129,9 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         SkeletonOptions { temperature: f32::NAN, ..SkeletonOptions::default() },
         SkeletonOptions { points: Some(10), ..SkeletonOptions::default() },
         SkeletonOptions { points: Some(1 << 20), ..SkeletonOptions::default() },
+        SkeletonOptions { pose_fit: -1.0, ..SkeletonOptions::default() },
+        SkeletonOptions { pose_fit: 90.0, ..SkeletonOptions::default() },
+        SkeletonOptions { pose_fit: f32::NAN, ..SkeletonOptions::default() },
     ] {
         assert!(skeleton_method("learned", &bad).is_err(), "{bad:?}");
     }

@@ -19,6 +19,7 @@ use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
 use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};
 use armo_tokens::{Strictness, detokenize};
 
+use crate::pose_fit::{fit_pose, medial_points};
 use crate::{RigError, SkeletonMethod};
 
 /// Skeletons sampled per mesh by default; the best fit is kept. With the consensus pick more
@@ -50,6 +51,13 @@ pub const DEFAULT_CONSENSUS: f32 = 4.0;
 /// CD-J2J): off 55.57 / 4.40 and 55.90 / 4.47, 0.05 56.43 / 4.26, 0.1 57.31 / 4.16 and 57.66 / 4.24,
 /// 0.2 57.33 / 4.14 and 57.78 / 4.21, 0.3 57.16 / 4.14 (docs/RESULTS.md, session 20).
 pub const DEFAULT_REFINE_RADIUS: f32 = 0.2;
+
+/// Largest turn (degrees) of [`fit_pose`] by default, applied to the kept skeleton in the
+/// mesh's model space before it is pulled inside. Chosen on the 256 generated tuning models at
+/// rest and in one pose (seed 0): 20° against off, IoU 45.79 → 47.50, recall 55.04 → 57.29,
+/// CD-J2J 5.78 → 5.53, better on every figure, most in the posed rows (IoU 32.11 → 35.08) and
+/// no worse at rest (59.47 → 59.92; docs/RESULTS.md, session 29). Other turns were not tried.
+pub const DEFAULT_POSE_FIT: f32 = 20.0;
 
 /// Point clouds the candidates are shared among by default ([`Learned::clouds`]). One sample of
 /// 1,024 surface points decides a lot: one seed's IoU on the real test split ranged from 20.8 to
@@ -100,6 +108,9 @@ pub struct Learned {
     /// surface agree on rather than one sample's accidents. Every candidate is scored on all
     /// the clouds' points together.
     pub clouds: usize,
+    /// Largest turn (degrees) by which the kept skeleton's bones are turned to fit the mesh's
+    /// pose ([`fit_pose`], [`DEFAULT_POSE_FIT`]; 0: off).
+    pub pose_fit: f32,
 }
 
 impl Learned {
@@ -120,6 +131,7 @@ impl Learned {
             refine_radius: DEFAULT_REFINE_RADIUS,
             orientations: DEFAULT_ORIENTATIONS,
             clouds: DEFAULT_CLOUDS,
+            pose_fit: DEFAULT_POSE_FIT,
         }
     }
 
@@ -180,6 +192,12 @@ impl Learned {
             .ok_or(RigError::Decode)?;
         let placing = Instant::now();
         let mut best = view.skeleton_back(best, &local);
+        if self.pose_fit > 0.0 {
+            // The medial axis of the mesh as it is (not a turned view's), read once.
+            let sampling = Sampling { points: self.points, depth: true };
+            let cloud = sampling.cloud(&local, cloud_seed(self.point_seed, 0)).ok_or(RigError::NoSurface)?;
+            best = fit_pose(&best, &medial_points(&cloud), self.pose_fit);
+        }
         pull_inside(&mut best, &local);
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
         timing.pick += placing.elapsed();
@@ -369,7 +387,7 @@ pub struct LearnedTiming {
     pub points: Duration,
     pub network: NetworkTiming,
     /// Everything after the network: the candidates detokenised, scored and picked (of every view
-    /// read), and the pick put back in the mesh and pulled inside it.
+    /// read), and the pick put back in the mesh, its pose fitted and pulled inside it.
     pub pick: Duration,
 }
 

@@ -7,6 +7,7 @@
 mod geometric;
 pub mod learned;
 pub mod naming;
+pub mod pose_fit;
 
 use armo_core::{Mesh, Skeleton};
 use thiserror::Error;

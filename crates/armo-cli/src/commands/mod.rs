@@ -138,6 +138,12 @@ pub struct LearnedArgs {
     /// skeleton's joints are averaged with the other candidates' matching joints (0: off).
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_REFINE_RADIUS)]
     refine: f32,
+    /// Largest turn, in degrees (0 to 45; 0: off), by which the kept skeleton's bones are turned
+    /// about their parent joints to lie along the mesh's medial axis, from the root down and then
+    /// in halving turns: a posed mesh is often read with its limbs part way to where they would
+    /// be at rest. Bone lengths and the tree are kept.
+    #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_POSE_FIT)]
+    pose_fit: f32,
     /// Sampling temperature of the candidates after the first, greedy one (direct models such
     /// as the shipped one; above 0, at most 2): higher gives more varied candidates.
     #[arg(long, default_value_t = armo_nn::CANDIDATE_TEMPERATURE)]
@@ -169,6 +175,7 @@ impl LearnedArgs {
             joint_cost: self.joint_cost,
             consensus: self.consensus,
             refine: self.refine,
+            pose_fit: self.pose_fit,
             temperature: self.temperature,
             steps: self.steps,
             guidance: self.guidance,

@@ -1,0 +1,220 @@
+//! Fitting a skeleton's pose to a mesh: each bone, with everything below it, is turned about its
+//! parent joint wherever that lays the bones closer along the mesh's medial axis. The learned
+//! rigger reads a shape's rest configuration far better than anything near it (docs/RESULTS.md,
+//! session 27: a 10° articulation costs it about 10 IoU), so on a posed mesh it tends to leave
+//! limbs part way to where they would be at rest; the tree and the bone lengths it reads are
+//! mostly right, and turning the limbs into the parts that moved needs no network.
+
+use armo_core::{Quat, Skeleton, Vec3};
+use armo_geom::segment::segment_distance;
+use armo_nn::PointCloud;
+
+/// Halvings of the turn a fit tries: from the largest turn down to an eighth of it.
+const TURN_STEPS: usize = 4;
+
+/// Sweeps over the bones at each turn size, at most (a sweep that moves nothing ends it early).
+const SWEEPS: usize = 2;
+
+/// The least gain in misfit that moves a bone (model-space units): a turn that changes the
+/// misfit only in its rounding is no better fit.
+const MIN_GAIN: f32 = 1e-5;
+
+/// Points along each bone (from its parent joint, as fractions of its length) that
+/// [`medial_misfit`] holds to the medial axis.
+const BONE_SAMPLES: [f32; 4] = [0.0, 0.25, 0.5, 0.75];
+
+/// The medial points of a cloud sampled with depths: each point moved half its depth into the
+/// mesh (`SurfaceQuery::depth`, signed so that this holds however the mesh is wound), near the
+/// middle of the part it lies on. Points whose depth rays hit nothing give none.
+pub fn medial_points(cloud: &PointCloud) -> Vec<Vec3> {
+    let Some(depths) = &cloud.depths else { return Vec::new() };
+    cloud
+        .positions
+        .iter()
+        .zip(&cloud.normals)
+        .zip(depths)
+        .filter(|(_, depth)| **depth != 0.0)
+        .map(|((&p, &n), &depth)| p - n * (depth / 2.0))
+        .collect()
+}
+
+/// How far a skeleton (model space) lies from a shape's medial axis, both ways; lower is better:
+/// the mean distance from each medial point to the nearest bone (every part has a bone) plus the
+/// mean distance from points along the bones to the nearest medial point (no bone crosses empty
+/// space or runs along a part's side).
+pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
+    if medial.is_empty() {
+        return 0.0;
+    }
+    let bones: Vec<(Vec3, Vec3)> =
+        skeleton.bones().map(|(p, c)| (skeleton.positions[p], skeleton.positions[c])).collect();
+    if bones.is_empty() {
+        return 0.0;
+    }
+    let covered = medial
+        .iter()
+        .map(|&m| bones.iter().map(|&(a, b)| segment_distance(m, a, b)).fold(f32::INFINITY, f32::min))
+        .sum::<f32>()
+        / medial.len() as f32;
+    let along: Vec<Vec3> = bones.iter().flat_map(|&(a, b)| BONE_SAMPLES.map(|t| a.lerp(b, t))).collect();
+    let on_axis = along
+        .iter()
+        .map(|&q| medial.iter().map(|m| m.distance_squared(q)).fold(f32::INFINITY, f32::min).sqrt())
+        .sum::<f32>()
+        / along.len() as f32;
+    covered + on_axis
+}
+
+/// `skeleton` (model space) with its bones turned, greedily, so that it lies closer along
+/// `medial` (the shape's [`medial_points`], by [`medial_misfit`]): from the root down, each bone
+/// and the subtree below it is turned by ± `max_turn_degrees` about each axis through its parent
+/// joint, the best turn kept when it lowers the misfit; then again with half the turn, down to an
+/// eighth. A bone to a leaf joint is not turned on its own (its parent's bone turns it with the
+/// rest): where a rig's chain ends is the artist's choice (a pivot at the top of a leg, or the
+/// leg's tip), and turning a lone leaf only chases whatever part no bone covers (a box-style
+/// lion's legs, each one joint at the hip, were turned down into the legs). Joint count, tree and
+/// bone lengths are kept. A turn of 0 (or less) returns the skeleton as it is.
+pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> Skeleton {
+    let mut best = skeleton.clone();
+    if max_turn_degrees <= 0.0 || medial.is_empty() {
+        return best;
+    }
+    let subtrees = subtrees(skeleton);
+    let order = skeleton.topological_order();
+    let mut misfit = medial_misfit(&best, medial);
+    let mut turn = max_turn_degrees.to_radians();
+    for _ in 0..TURN_STEPS {
+        let turns: Vec<Quat> = [Vec3::X, Vec3::Y, Vec3::Z]
+            .into_iter()
+            .flat_map(|axis| [Quat::from_axis_angle(axis, turn), Quat::from_axis_angle(axis, -turn)])
+            .collect();
+        for _ in 0..SWEEPS {
+            let mut moved = false;
+            for &child in &order {
+                let Some(parent) = best.parents[child] else { continue };
+                if subtrees[child].len() < 2 {
+                    continue;
+                }
+                let pivot = best.positions[parent];
+                let (trial_misfit, trial) = turns
+                    .iter()
+                    .map(|&r| {
+                        let mut trial = best.clone();
+                        for &j in &subtrees[child] {
+                            trial.positions[j] = pivot + r * (best.positions[j] - pivot);
+                        }
+                        (medial_misfit(&trial, medial), trial)
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .expect("six turns");
+                if trial_misfit < misfit - MIN_GAIN {
+                    (misfit, best) = (trial_misfit, trial);
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+        turn /= 2.0;
+    }
+    best
+}
+
+/// Each joint with all the joints below it (itself first). Requires a valid skeleton.
+fn subtrees(skeleton: &Skeleton) -> Vec<Vec<usize>> {
+    let mut subtrees: Vec<Vec<usize>> = (0..skeleton.len()).map(|j| vec![j]).collect();
+    for j in 0..skeleton.len() {
+        for a in skeleton.ancestors(j) {
+            subtrees[a].push(j);
+        }
+    }
+    subtrees
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use armo_core::{Mesh, Normalization};
+    use armo_nn::points::Sampling;
+
+    /// Two boxes as one mesh, in model space, and that space: an upright post and, from its top,
+    /// an arm to +X, the shape of a limb raised sideways.
+    fn elbow() -> (Mesh, Normalization) {
+        let post = armo_testkit::box_mesh(Vec3::new(-0.1, 0.0, -0.1), Vec3::new(0.1, 1.0, 0.1));
+        let arm = armo_testkit::box_mesh(Vec3::new(0.1, 0.85, -0.1), Vec3::new(1.0, 1.0, 0.1));
+        let n = post.positions.len() as u32;
+        let positions: Vec<Vec3> = post.positions.iter().chain(&arm.positions).copied().collect();
+        let triangles =
+            post.triangles.iter().copied().chain(arm.triangles.iter().map(|t| t.map(|v| v + n))).collect();
+        let space = Normalization::model_space(&Mesh::new(positions.clone(), vec![]));
+        (Mesh::new(space.apply_all(&positions), triangles), space)
+    }
+
+    fn medial(mesh: &Mesh) -> Vec<Vec3> {
+        medial_points(&Sampling { points: 1024, depth: true }.cloud(mesh, 3).unwrap())
+    }
+
+    /// A chain through `points` (the elbow's own frame), in model space.
+    fn chain(space: &Normalization, points: &[Vec3]) -> Skeleton {
+        Skeleton {
+            names: (0..points.len()).map(|j| format!("j{j}")).collect(),
+            positions: points.iter().map(|&p| space.apply(p)).collect(),
+            parents: (0..points.len()).map(|j| j.checked_sub(1)).collect(),
+        }
+    }
+
+    #[test]
+    fn medial_points_lie_halfway_through_the_part() {
+        let slab = armo_testkit::box_mesh(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.2));
+        let points = medial_points(&Sampling { points: 256, depth: true }.cloud(&slab, 1).unwrap());
+        assert!(points.len() > 200);
+        // Points on the faces give the mid-plane; those on the rims, the middle across the slab.
+        for p in &points {
+            let middle = (p.z - 0.1).abs() < 1e-3 || p.x.abs() < 1e-3 || p.y.abs() < 1e-3;
+            assert!(middle, "{p} is in no middle of the slab");
+        }
+        assert!(points.iter().filter(|p| (p.z - 0.1).abs() < 1e-3).count() > points.len() / 2);
+        assert!(medial_points(&Sampling { points: 256, depth: false }.cloud(&slab, 1).unwrap()).is_empty());
+    }
+
+    #[test]
+    fn a_limb_read_part_way_down_turns_into_the_part_that_moved() {
+        let (mesh, space) = elbow();
+        let medial = medial(&mesh);
+        // The arm (shoulder → elbow → hand) read 45° below where it is raised, part way to where
+        // it would hang at rest.
+        let read = chain(
+            &space,
+            &[Vec3::ZERO, Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.32, 0.6, 0.0), Vec3::new(0.64, 0.28, 0.0)],
+        );
+        let fitted = fit_pose(&read, &medial, 20.0);
+        assert!(medial_misfit(&fitted, &medial) < medial_misfit(&read, &medial));
+        let hand = space.invert(fitted.positions[3]);
+        assert!(hand.x > 0.6 && (hand.y - 0.92).abs() < 0.15, "the hand is in the arm: {hand}");
+        // The turn keeps the tree and the bone lengths.
+        assert_eq!(fitted.parents, read.parents);
+        for (p, c) in read.bones() {
+            let before = read.positions[p].distance(read.positions[c]);
+            let after = fitted.positions[p].distance(fitted.positions[c]);
+            assert!((before - after).abs() < 1e-4, "bone {p}–{c}: {before} → {after}");
+        }
+        assert_eq!(fitted.positions[0], read.positions[0], "the root does not move");
+    }
+
+    #[test]
+    fn a_skeleton_on_the_axis_stays_a_lone_leaf_is_not_turned_and_no_turn_changes_nothing() {
+        let (mesh, space) = elbow();
+        let medial = medial(&mesh);
+        let on_axis =
+            chain(&space, &[Vec3::new(0.0, 0.1, 0.0), Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.9, 0.92, 0.0)]);
+        let fitted = fit_pose(&on_axis, &medial, 20.0);
+        for (a, b) in on_axis.positions.iter().zip(&fitted.positions) {
+            assert!(space.invert(*a).distance(space.invert(*b)) < 0.1, "{a} moved to {b}");
+        }
+        // A bone to a leaf hanging beside the post, where the arm is bare: it is not turned.
+        let hanging = chain(&space, &[Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.05, 0.3, 0.0)]);
+        assert_eq!(fit_pose(&hanging, &medial, 20.0), hanging);
+        assert_eq!(fit_pose(&on_axis, &medial, 0.0), on_axis);
+    }
+}
