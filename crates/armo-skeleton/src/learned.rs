@@ -573,16 +573,12 @@ mod tests {
     /// A tube along +Y with a shorter one beside it at +X, in model space: not symmetric about
     /// its box's centre, so a turned view's box is off centre and scaled.
     fn lopsided() -> Mesh {
-        let tube = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
-        let n = tube.positions.len() as u32;
-        let side = tube.positions.iter().map(|&p| Vec3::new(p.x + 0.5, p.y * 0.4, p.z));
-        let positions: Vec<Vec3> = tube.positions.iter().copied().chain(side).collect();
-        let triangles =
-            tube.triangles.iter().copied().chain(tube.triangles.iter().map(|t| t.map(|v| v + n))).collect();
-        Mesh::new(
-            Normalization::model_space(&Mesh::new(positions.clone(), vec![])).apply_all(&positions),
-            triangles,
-        )
+        let mut mesh = armo_testkit::rigged_tube(1.0, 11, 2).mesh;
+        let mut side = mesh.clone();
+        side.positions.iter_mut().for_each(|p| *p = Vec3::new(p.x + 0.5, p.y * 0.4, p.z));
+        mesh.append(&side);
+        mesh.positions = Normalization::model_space(&mesh).apply_all(&mesh.positions);
+        mesh
     }
 
     #[test]

@@ -43,11 +43,16 @@ pub fn medial_points(cloud: &PointCloud) -> Vec<Vec3> {
 /// mean distance from points along the bones to the nearest medial point (no bone crosses empty
 /// space or runs along a part's side).
 pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
+    misfit(&skeleton.positions, &skeleton.bones().collect::<Vec<_>>(), medial)
+}
+
+/// [`medial_misfit`] of joints at `positions` joined by `bones` (parent, child): the fit turns
+/// positions alone, so it does not copy a whole skeleton (names and all) for every trial.
+fn misfit(positions: &[Vec3], bones: &[(usize, usize)], medial: &[Vec3]) -> f32 {
     if medial.is_empty() {
         return 0.0;
     }
-    let bones: Vec<(Vec3, Vec3)> =
-        skeleton.bones().map(|(p, c)| (skeleton.positions[p], skeleton.positions[c])).collect();
+    let bones: Vec<(Vec3, Vec3)> = bones.iter().map(|&(p, c)| (positions[p], positions[c])).collect();
     if bones.is_empty() {
         return 0.0;
     }
@@ -75,13 +80,14 @@ pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
 /// lion's legs, each one joint at the hip, were turned down into the legs). Joint count, tree and
 /// bone lengths are kept. A turn of 0 (or less) returns the skeleton as it is.
 pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> Skeleton {
-    let mut best = skeleton.clone();
     if max_turn_degrees <= 0.0 || medial.is_empty() {
-        return best;
+        return skeleton.clone();
     }
     let subtrees = subtrees(skeleton);
     let order = skeleton.topological_order();
-    let mut misfit = medial_misfit(&best, medial);
+    let bones: Vec<(usize, usize)> = skeleton.bones().collect();
+    let mut best = skeleton.positions.clone();
+    let mut best_misfit = misfit(&best, &bones, medial);
     let mut turn = max_turn_degrees.to_radians();
     for _ in 0..TURN_STEPS {
         let turns: Vec<Quat> = [Vec3::X, Vec3::Y, Vec3::Z]
@@ -91,24 +97,24 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
         for _ in 0..SWEEPS {
             let mut moved = false;
             for &child in &order {
-                let Some(parent) = best.parents[child] else { continue };
+                let Some(parent) = skeleton.parents[child] else { continue };
                 if subtrees[child].len() < 2 {
                     continue;
                 }
-                let pivot = best.positions[parent];
+                let pivot = best[parent];
                 let (trial_misfit, trial) = turns
                     .iter()
                     .map(|&r| {
                         let mut trial = best.clone();
                         for &j in &subtrees[child] {
-                            trial.positions[j] = pivot + r * (best.positions[j] - pivot);
+                            trial[j] = pivot + r * (best[j] - pivot);
                         }
-                        (medial_misfit(&trial, medial), trial)
+                        (misfit(&trial, &bones, medial), trial)
                     })
                     .min_by(|a, b| a.0.total_cmp(&b.0))
                     .expect("six turns");
-                if trial_misfit < misfit - MIN_GAIN {
-                    (misfit, best) = (trial_misfit, trial);
+                if trial_misfit < best_misfit - MIN_GAIN {
+                    (best_misfit, best) = (trial_misfit, trial);
                     moved = true;
                 }
             }
@@ -118,7 +124,7 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
         }
         turn /= 2.0;
     }
-    best
+    Skeleton { positions: best, ..skeleton.clone() }
 }
 
 /// Each joint with all the joints below it (itself first). Requires a valid skeleton.
@@ -141,14 +147,11 @@ mod tests {
     /// Two boxes as one mesh, in model space, and that space: an upright post and, from its top,
     /// an arm to +X, the shape of a limb raised sideways.
     fn elbow() -> (Mesh, Normalization) {
-        let post = armo_testkit::box_mesh(Vec3::new(-0.1, 0.0, -0.1), Vec3::new(0.1, 1.0, 0.1));
-        let arm = armo_testkit::box_mesh(Vec3::new(0.1, 0.85, -0.1), Vec3::new(1.0, 1.0, 0.1));
-        let n = post.positions.len() as u32;
-        let positions: Vec<Vec3> = post.positions.iter().chain(&arm.positions).copied().collect();
-        let triangles =
-            post.triangles.iter().copied().chain(arm.triangles.iter().map(|t| t.map(|v| v + n))).collect();
-        let space = Normalization::model_space(&Mesh::new(positions.clone(), vec![]));
-        (Mesh::new(space.apply_all(&positions), triangles), space)
+        let mut mesh = armo_testkit::box_mesh(Vec3::new(-0.1, 0.0, -0.1), Vec3::new(0.1, 1.0, 0.1));
+        mesh.append(&armo_testkit::box_mesh(Vec3::new(0.1, 0.85, -0.1), Vec3::new(1.0, 1.0, 0.1)));
+        let space = Normalization::model_space(&mesh);
+        mesh.positions = space.apply_all(&mesh.positions);
+        (mesh, space)
     }
 
     fn medial(mesh: &Mesh) -> Vec<Vec3> {
