@@ -8,6 +8,7 @@
 use armo_core::{Quat, Skeleton, Vec3};
 use armo_geom::segment::segment_distance;
 use armo_nn::PointCloud;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
 /// Halvings of the turn a fit tries: from the largest turn down to an eighth of it.
 const TURN_STEPS: usize = 4;
@@ -46,28 +47,102 @@ pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
     misfit(&skeleton.positions, &skeleton.bones().collect::<Vec<_>>(), medial)
 }
 
-/// [`medial_misfit`] of joints at `positions` joined by `bones` (parent, child): the fit turns
-/// positions alone, so it does not copy a whole skeleton (names and all) for every trial.
+/// [`medial_misfit`] of joints at `positions` joined by `bones` (parent, child).
 fn misfit(positions: &[Vec3], bones: &[(usize, usize)], medial: &[Vec3]) -> f32 {
     if medial.is_empty() {
         return 0.0;
     }
-    let bones: Vec<(Vec3, Vec3)> = bones.iter().map(|&(p, c)| (positions[p], positions[c])).collect();
-    if bones.is_empty() {
-        return 0.0;
+    let misfit = Misfit::new(positions, bones, medial);
+    misfit.total(&[], &[], &misfit.nearest_unmoved(&[]))
+}
+
+/// [`medial_misfit`]'s terms, kept by bone while the fit turns bones, so that a trial measures
+/// again only the bones it moves: the fit tries six turns of every bone at each of several sizes,
+/// and measuring the whole skeleton for each was most of `armo rig`'s time on a 50-joint rig.
+/// Sums run in the same order as a whole measure, so a trial's misfit is the same number.
+struct Misfit<'a> {
+    medial: &'a [Vec3],
+    /// The medial points, for the nearest one to a point along a bone.
+    axis: ImmutableKdTree<f32, 3>,
+    bones: &'a [(usize, usize)],
+    /// Each bone's terms where it is now.
+    terms: Vec<BoneTerms>,
+}
+
+/// One bone's terms of the misfit.
+struct BoneTerms {
+    /// Distance from each medial point to the bone.
+    to_bone: Vec<f32>,
+    /// Distance from each of the bone's [`BONE_SAMPLES`] to the nearest medial point.
+    to_axis: [f32; BONE_SAMPLES.len()],
+}
+
+impl<'a> Misfit<'a> {
+    /// Requires medial points.
+    fn new(positions: &[Vec3], bones: &'a [(usize, usize)], medial: &'a [Vec3]) -> Self {
+        let points: Vec<[f32; 3]> = medial.iter().map(|m| m.to_array()).collect();
+        let axis = ImmutableKdTree::new_from_slice(&points).expect("medial points, all finite");
+        let mut misfit = Misfit { medial, axis, bones, terms: Vec::new() };
+        misfit.terms = (0..bones.len()).map(|b| misfit.measure(positions, b)).collect();
+        misfit
     }
-    let covered = medial
-        .iter()
-        .map(|&m| bones.iter().map(|&(a, b)| segment_distance(m, a, b)).fold(f32::INFINITY, f32::min))
-        .sum::<f32>()
-        / medial.len() as f32;
-    let along: Vec<Vec3> = bones.iter().flat_map(|&(a, b)| BONE_SAMPLES.map(|t| a.lerp(b, t))).collect();
-    let on_axis = along
-        .iter()
-        .map(|&q| medial.iter().map(|m| m.distance_squared(q)).fold(f32::INFINITY, f32::min).sqrt())
-        .sum::<f32>()
-        / along.len() as f32;
-    covered + on_axis
+
+    /// Bone `b`'s terms with its joints at `positions`.
+    fn measure(&self, positions: &[Vec3], b: usize) -> BoneTerms {
+        let (a, c) = (positions[self.bones[b].0], positions[self.bones[b].1]);
+        BoneTerms {
+            to_bone: self.medial.iter().map(|&m| segment_distance(m, a, c)).collect(),
+            to_axis: BONE_SAMPLES.map(|t| {
+                let q = a.lerp(c, t).to_array();
+                self.axis.query(&q).nearest_one::<SquaredEuclidean<f32>>().execute().distance.sqrt()
+            }),
+        }
+    }
+
+    /// For each medial point, its distance to the nearest bone outside `moved` (sorted bone
+    /// indices): what a trial that turns `moved` leaves as it is.
+    fn nearest_unmoved(&self, moved: &[usize]) -> Vec<f32> {
+        let mut nearest = vec![f32::INFINITY; self.medial.len()];
+        for (b, terms) in self.terms.iter().enumerate() {
+            if moved.binary_search(&b).is_err() {
+                for (n, &d) in nearest.iter_mut().zip(&terms.to_bone) {
+                    *n = n.min(d);
+                }
+            }
+        }
+        nearest
+    }
+
+    /// The misfit with the bones `moved` (sorted) measured at `trial` (in that order) instead of
+    /// where they are, given `unmoved`, [`Self::nearest_unmoved`] of `moved`.
+    fn total(&self, moved: &[usize], trial: &[BoneTerms], unmoved: &[f32]) -> f32 {
+        if self.bones.is_empty() {
+            return 0.0;
+        }
+        // A minimum is the same whatever order its terms come in, so the nearest bone can be
+        // the nearest unmoved one or a moved one.
+        let covered = unmoved
+            .iter()
+            .enumerate()
+            .map(|(m, &d)| trial.iter().map(|terms| terms.to_bone[m]).fold(d, f32::min))
+            .sum::<f32>()
+            / self.medial.len() as f32;
+        let on_axis = (0..self.bones.len())
+            .flat_map(|b| match moved.binary_search(&b) {
+                Ok(k) => trial[k].to_axis,
+                Err(_) => self.terms[b].to_axis,
+            })
+            .sum::<f32>()
+            / (self.bones.len() * BONE_SAMPLES.len()) as f32;
+        covered + on_axis
+    }
+
+    /// Keeps a trial's terms for the bones it moved (as [`Self::total`]).
+    fn keep(&mut self, moved: &[usize], trial: Vec<BoneTerms>) {
+        for (&b, terms) in moved.iter().zip(trial) {
+            self.terms[b] = terms;
+        }
+    }
 }
 
 /// `skeleton` (model space) with its bones turned, greedily, so that it lies closer along
@@ -86,8 +161,14 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
     let subtrees = subtrees(skeleton);
     let order = skeleton.topological_order();
     let bones: Vec<(usize, usize)> = skeleton.bones().collect();
+    // The bones a turn at each joint moves: those to the joints below it, itself included.
+    let moved_by: Vec<Vec<usize>> = subtrees
+        .iter()
+        .map(|below| (0..bones.len()).filter(|&b| below.contains(&bones[b].1)).collect())
+        .collect();
     let mut best = skeleton.positions.clone();
-    let mut best_misfit = misfit(&best, &bones, medial);
+    let mut terms = Misfit::new(&best, &bones, medial);
+    let mut best_misfit = terms.total(&[], &[], &terms.nearest_unmoved(&[]));
     let mut turn = max_turn_degrees.to_radians();
     for _ in 0..TURN_STEPS {
         let turns: Vec<Quat> = [Vec3::X, Vec3::Y, Vec3::Z]
@@ -102,18 +183,23 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
                     continue;
                 }
                 let pivot = best[parent];
-                let (trial_misfit, trial) = turns
+                let turned = &moved_by[child];
+                let unmoved = terms.nearest_unmoved(turned);
+                let (trial_misfit, trial, trial_terms) = turns
                     .iter()
                     .map(|&r| {
                         let mut trial = best.clone();
                         for &j in &subtrees[child] {
                             trial[j] = pivot + r * (best[j] - pivot);
                         }
-                        (misfit(&trial, &bones, medial), trial)
+                        let trial_terms: Vec<BoneTerms> =
+                            turned.iter().map(|&b| terms.measure(&trial, b)).collect();
+                        (terms.total(turned, &trial_terms, &unmoved), trial, trial_terms)
                     })
                     .min_by(|a, b| a.0.total_cmp(&b.0))
                     .expect("six turns");
                 if trial_misfit < best_misfit - MIN_GAIN {
+                    terms.keep(turned, trial_terms);
                     (best_misfit, best) = (trial_misfit, trial);
                     moved = true;
                 }
