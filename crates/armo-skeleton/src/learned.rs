@@ -56,8 +56,18 @@ pub const DEFAULT_REFINE_RADIUS: f32 = 0.2;
 /// mesh's model space before it is pulled inside. Chosen on the 256 generated tuning models at
 /// rest and in one pose (seed 0): 20° against off, IoU 45.79 → 47.50, recall 55.04 → 57.29,
 /// CD-J2J 5.78 → 5.53, better on every figure, most in the posed rows (IoU 32.11 → 35.08) and
-/// no worse at rest (59.47 → 59.92; docs/RESULTS.md, session 29). Other turns were not tried.
+/// no worse at rest (59.47 → 59.92; docs/RESULTS.md, session 29). 10°, 30° and 45° were no
+/// better (session 30, [`REFIT_SHARE`]).
 pub const DEFAULT_POSE_FIT: f32 = 20.0;
+
+/// The largest turn of the second, finer [`fit_pose`] (as a share of [`Learned::pose_fit`]'s),
+/// after the fitted joints are pulled inside: a joint pulled onto the solid turns its bones off
+/// the axis, and the finer fit lays them back before the last pull. Chosen on the 256 generated
+/// tuning models at rest and in one pose (seed 0): against one fit, IoU 47.36 → 47.73 (+0.38 ±
+/// 0.14), recall 57.10 → 57.73 (+0.63 ± 0.17), CD-J2J 5.54 → 5.51, each gap clear; more halvings
+/// of one fit instead (down to 0.625°) gave 47.51; a first turn of 10°, 30° or 45° gave
+/// 47.54, 47.23 and 46.94 (docs/RESULTS.md, session 30).
+const REFIT_SHARE: f32 = 0.25;
 
 /// Point clouds the candidates are shared among by default ([`Learned::clouds`]). One sample of
 /// 1,024 surface points decides a lot: one seed's IoU on the real test split ranged from 20.8 to
@@ -109,7 +119,8 @@ pub struct Learned {
     /// the clouds' points together.
     pub clouds: usize,
     /// Largest turn (degrees) by which the kept skeleton's bones are turned to fit the mesh's
-    /// pose ([`fit_pose`], [`DEFAULT_POSE_FIT`]; 0: off).
+    /// pose ([`fit_pose`], [`DEFAULT_POSE_FIT`]; 0: off), and a second, finer fit after the
+    /// joints are pulled inside ([`REFIT_SHARE`]).
     pub pose_fit: f32,
 }
 
@@ -196,7 +207,10 @@ impl Learned {
             // The medial axis of the mesh as it is (not a turned view's), read once.
             let sampling = Sampling { points: self.points, depth: true };
             let cloud = sampling.cloud(&local, cloud_seed(self.point_seed, 0)).ok_or(RigError::NoSurface)?;
-            best = fit_pose(&best, &medial_points(&cloud), self.pose_fit);
+            let medial = medial_points(&cloud);
+            best = fit_pose(&best, &medial, self.pose_fit);
+            pull_inside(&mut best, &local);
+            best = fit_pose(&best, &medial, self.pose_fit * REFIT_SHARE);
         }
         pull_inside(&mut best, &local);
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();

@@ -141,7 +141,8 @@ pub struct LearnedArgs {
     /// Largest turn, in degrees (0 to 45; 0: off), by which the kept skeleton's bones are turned
     /// about their parent joints to lie along the mesh's medial axis, from the root down and then
     /// in halving turns: a posed mesh is often read with its limbs part way to where they would
-    /// be at rest. Bone lengths and the tree are kept.
+    /// be at rest; after the joints are pulled inside, a second fit from a quarter of the turn
+    /// lays the bones back along the axis. Bone lengths and the tree are kept.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_POSE_FIT)]
     pose_fit: f32,
     /// Sampling temperature of the candidates after the first, greedy one (direct models such
