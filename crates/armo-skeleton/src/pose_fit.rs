@@ -306,4 +306,56 @@ mod tests {
         assert_eq!(fit_pose(&hanging, &medial, 20.0), hanging);
         assert_eq!(fit_pose(&on_axis, &medial, 0.0), on_axis);
     }
+
+    /// [`medial_misfit`] measured point by point over the whole skeleton, as its doc says.
+    fn whole_misfit(positions: &[Vec3], bones: &[(usize, usize)], medial: &[Vec3]) -> f32 {
+        let segments: Vec<(Vec3, Vec3)> = bones.iter().map(|&(p, c)| (positions[p], positions[c])).collect();
+        let nearest =
+            |q: Vec3, points: &[Vec3]| points.iter().map(|m| m.distance(q)).fold(f32::INFINITY, f32::min);
+        let covered = medial
+            .iter()
+            .map(|&m| segments.iter().map(|&(a, b)| segment_distance(m, a, b)).fold(f32::INFINITY, f32::min))
+            .sum::<f32>()
+            / medial.len() as f32;
+        let along: Vec<Vec3> =
+            segments.iter().flat_map(|&(a, b)| BONE_SAMPLES.map(|t| a.lerp(b, t))).collect();
+        covered + along.iter().map(|&q| nearest(q, medial)).sum::<f32>() / along.len() as f32
+    }
+
+    #[test]
+    fn a_trial_that_turns_some_bones_measures_what_the_whole_skeleton_would() {
+        let (mesh, space) = elbow();
+        let medial = medial(&mesh);
+        let read = chain(
+            &space,
+            &[Vec3::ZERO, Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.32, 0.6, 0.0), Vec3::new(0.64, 0.28, 0.0)],
+        );
+        let bones: Vec<(usize, usize)> = read.bones().collect();
+        let terms = Misfit::new(&read.positions, &bones, &medial);
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5 * b.max(1.0);
+        assert!(close(medial_misfit(&read, &medial), whole_misfit(&read.positions, &bones, &medial)));
+        // The last two bones (to joints 2 and 3) turned about joint 1, the first left as it is.
+        let turn = Quat::from_rotation_z(0.7);
+        let mut trial = read.positions.clone();
+        for j in [2, 3] {
+            trial[j] = read.positions[1] + turn * (read.positions[j] - read.positions[1]);
+        }
+        let turned = [1, 2];
+        let trial_terms: Vec<BoneTerms> = turned.iter().map(|&b| terms.measure(&trial, b)).collect();
+        let measured = terms.total(&turned, &trial_terms, &terms.nearest_unmoved(&turned));
+        assert!(close(measured, whole_misfit(&trial, &bones, &medial)), "{measured}");
+        assert!(!close(measured, medial_misfit(&read, &medial)), "the turn changes the misfit");
+    }
+
+    #[test]
+    fn a_medial_axis_of_one_point_many_times_over_fits() {
+        // A sphere's medial points all fall on its centre: the nearest-point index holds one
+        // point many times over.
+        let centre = vec![Vec3::new(0.1, 0.2, 0.0); 1024];
+        let space = Normalization { center: Vec3::ZERO, scale: 1.0 };
+        let arm = chain(&space, &[Vec3::ZERO, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)]);
+        let fitted = fit_pose(&arm, &centre, 20.0);
+        let misfit = medial_misfit(&fitted, &centre);
+        assert!(misfit.is_finite() && misfit <= medial_misfit(&arm, &centre));
+    }
 }
