@@ -81,7 +81,8 @@ impl<'a> Misfit<'a> {
     /// Requires medial points.
     fn new(positions: &[Vec3], bones: &'a [(usize, usize)], medial: &'a [Vec3]) -> Self {
         let points: Vec<[f32; 3]> = medial.iter().map(|m| m.to_array()).collect();
-        let axis = ImmutableKdTree::new_from_slice(&points).expect("medial points, all finite");
+        let axis = ImmutableKdTree::new_from_slice(&points)
+            .expect("fewer than 2³² medial points (kiddo's only bulk-build error)");
         let mut misfit = Misfit { medial, axis, bones, terms: Vec::new() };
         misfit.terms = (0..bones.len()).map(|b| misfit.measure(positions, b)).collect();
         misfit
