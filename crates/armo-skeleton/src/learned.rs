@@ -203,16 +203,18 @@ impl Learned {
             .ok_or(RigError::Decode)?;
         let placing = Instant::now();
         let mut best = view.skeleton_back(best, &local);
+        // Voxelised once: the joints are pulled inside before the refit and after it.
+        let solid = Solid::of(&local);
         if self.pose_fit > 0.0 {
             // The medial axis of the mesh as it is (not a turned view's), read once.
             let sampling = Sampling { points: self.points, depth: true };
             let cloud = sampling.cloud(&local, cloud_seed(self.point_seed, 0)).ok_or(RigError::NoSurface)?;
             let medial = medial_points(&cloud);
             best = fit_pose(&best, &medial, self.pose_fit);
-            pull_inside(&mut best, &local);
+            pull_inside(&mut best, &local, &solid);
             best = fit_pose(&best, &medial, self.pose_fit * REFIT_SHARE);
         }
-        pull_inside(&mut best, &local);
+        pull_inside(&mut best, &local, &solid);
         best.positions = best.positions.iter().map(|&p| space.invert(p)).collect();
         timing.pick += placing.elapsed();
         Ok((best, timing))
@@ -488,15 +490,28 @@ const INSIDE_RESOLUTION: usize = 64;
 /// distances but lowers IoU, precision and recall on the 256 set.
 const PULL_MARGIN: f32 = 2.0;
 
-/// Moves every joint in open space around the mesh's solid (voxelised at [`INSIDE_RESOLUTION`];
+/// A mesh's solid for [`pull_inside`]: voxelised at [`INSIDE_RESOLUTION`], and the open space
+/// around it.
+struct Solid {
+    grid: armo_geom::VoxelGrid,
+    open: Vec<bool>,
+}
+
+impl Solid {
+    fn of(mesh: &Mesh) -> Self {
+        let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
+        let open = grid.open_space();
+        Solid { grid, open }
+    }
+}
+
+/// Moves every joint in open space around the mesh's solid ([`Solid::of`] `mesh`;
 /// an empty pocket left inside an open mesh is not open space) that is more than [`PULL_MARGIN`]
 /// voxels from the nearest solid voxel's centre onto the nearest solid voxel centre that holds no
 /// joint yet (that one, unless taken; often a surface voxel), clamped into the mesh's box, or
 /// leaves it where no solid voxel is free: no joint of a rig belongs in empty space, yet a decoded
 /// one sometimes lands there (the shipped dino example had one in front of its feet).
-fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh) {
-    let grid = armo_geom::VoxelGrid::solid(mesh, INSIDE_RESOLUTION);
-    let open = grid.open_space();
+fn pull_inside(skeleton: &mut Skeleton, mesh: &Mesh, Solid { grid, open }: &Solid) {
     let voxel = |p: Vec3| grid.index(grid.voxel_of(p));
     let strays: Vec<usize> = (0..skeleton.len()).filter(|&j| open[voxel(skeleton.positions[j])]).collect();
     if strays.is_empty() {
@@ -690,7 +705,7 @@ mod tests {
             positions: vec![inside, on_the_surface, just_beyond, beyond_the_margin, far_outside],
             parents: vec![None, Some(0), Some(1), Some(2), Some(3)],
         };
-        pull_inside(&mut skeleton, &mesh);
+        pull_inside(&mut skeleton, &mesh, &Solid::of(&mesh));
         assert_eq!(skeleton.positions[..3], [inside, on_the_surface, just_beyond]);
         for (pulled, y) in [(skeleton.positions[3], 0.6), (skeleton.positions[4], 0.7)] {
             assert!(pulled.x.hypot(pulled.z) < 0.115 && (pulled.y - y).abs() < 0.03, "{pulled}");
@@ -706,7 +721,7 @@ mod tests {
             positions: vec![Vec3::new(0.0, 0.2, 0.0), outside, outside + Vec3::new(0.0, 0.001, 0.0), outside],
             parents: vec![None, Some(0), Some(1), Some(2)],
         };
-        pull_inside(&mut skeleton, &mesh);
+        pull_inside(&mut skeleton, &mesh, &Solid::of(&mesh));
         let p = &skeleton.positions;
         for j in 1..4 {
             assert!(p[j].x.hypot(p[j].z) < 0.115 && (p[j].y - 0.5).abs() < 0.05, "{}", p[j]);
@@ -728,7 +743,7 @@ mod tests {
             positions: vec![Vec3::new(0.0, mid, 0.0), Vec3::new(hi.x + 0.5, mid, 0.0)],
             parents: vec![None, Some(0)],
         };
-        pull_inside(&mut skeleton, &mesh);
+        pull_inside(&mut skeleton, &mesh, &Solid::of(&mesh));
         let p = skeleton.positions[1];
         assert!(p.cmpge(lo).all() && p.cmple(hi).all(), "{p} outside {lo}..{hi}");
         assert!(hi.x - p.x < 0.05, "pulled onto the near side: {p}");

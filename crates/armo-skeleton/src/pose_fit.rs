@@ -44,15 +44,11 @@ pub fn medial_points(cloud: &PointCloud) -> Vec<Vec3> {
 /// mean distance from points along the bones to the nearest medial point (no bone crosses empty
 /// space or runs along a part's side).
 pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
-    misfit(&skeleton.positions, &skeleton.bones().collect::<Vec<_>>(), medial)
-}
-
-/// [`medial_misfit`] of joints at `positions` joined by `bones` (parent, child).
-fn misfit(positions: &[Vec3], bones: &[(usize, usize)], medial: &[Vec3]) -> f32 {
     if medial.is_empty() {
         return 0.0;
     }
-    let misfit = Misfit::new(positions, bones, medial);
+    let bones: Vec<(usize, usize)> = skeleton.bones().collect();
+    let misfit = Misfit::new(&skeleton.positions, &bones, medial);
     misfit.total(&[], &[], &misfit.nearest_unmoved(&[]))
 }
 
@@ -254,6 +250,15 @@ mod tests {
         }
     }
 
+    /// The elbow's arm (shoulder → elbow → hand) read 45° below where it is raised, part way to
+    /// where it would hang at rest.
+    fn arm_read_low(space: &Normalization) -> Skeleton {
+        chain(
+            space,
+            &[Vec3::ZERO, Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.32, 0.6, 0.0), Vec3::new(0.64, 0.28, 0.0)],
+        )
+    }
+
     #[test]
     fn medial_points_lie_halfway_through_the_part() {
         let slab = armo_testkit::box_mesh(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 0.2));
@@ -272,12 +277,7 @@ mod tests {
     fn a_limb_read_part_way_down_turns_into_the_part_that_moved() {
         let (mesh, space) = elbow();
         let medial = medial(&mesh);
-        // The arm (shoulder → elbow → hand) read 45° below where it is raised, part way to where
-        // it would hang at rest.
-        let read = chain(
-            &space,
-            &[Vec3::ZERO, Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.32, 0.6, 0.0), Vec3::new(0.64, 0.28, 0.0)],
-        );
+        let read = arm_read_low(&space);
         let fitted = fit_pose(&read, &medial, 20.0);
         assert!(medial_misfit(&fitted, &medial) < medial_misfit(&read, &medial));
         let hand = space.invert(fitted.positions[3]);
@@ -327,10 +327,7 @@ mod tests {
     fn a_trial_that_turns_some_bones_measures_what_the_whole_skeleton_would() {
         let (mesh, space) = elbow();
         let medial = medial(&mesh);
-        let read = chain(
-            &space,
-            &[Vec3::ZERO, Vec3::new(0.0, 0.92, 0.0), Vec3::new(0.32, 0.6, 0.0), Vec3::new(0.64, 0.28, 0.0)],
-        );
+        let read = arm_read_low(&space);
         let bones: Vec<(usize, usize)> = read.bones().collect();
         let terms = Misfit::new(&read.positions, &bones, &medial);
         let close = |a: f32, b: f32| (a - b).abs() < 1e-5 * b.max(1.0);
