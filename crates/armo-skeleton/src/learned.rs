@@ -13,7 +13,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use armo_core::{Mesh, Normalization, Quat, Skeleton, Vec3, nearest_point};
-use armo_geom::segment::segment_distance;
+use armo_geom::segment::PointColumns;
 use armo_nn::points::Sampling;
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, CONFIG, LATENT_STATS, WEIGHTS};
 use armo_nn::{ModelFiles, NetworkError, NetworkTiming, PointCloud, RigOptions, Rigger};
@@ -280,7 +280,8 @@ impl Learned {
         let disagreement = disagreement(&candidates, self.consensus);
         // Scored on all the clouds together: a denser reading of the surface, on which no
         // cloud's candidates are favoured by their own sample's accidents.
-        let surface = PointCloud::merged(&clouds);
+        let merged = PointCloud::merged(&clouds);
+        let surface = ScoredSurface::new(&merged);
         // Upright, the scale is 1 and the score is what it always was, to the bit.
         let scale = view.space.scale;
         let scores: Vec<f32> = candidates
@@ -555,36 +556,38 @@ fn nearest_voxel(voxels: &[(usize, Vec3)], p: Vec3, free: impl Fn(usize) -> bool
 /// mean distance from the surface to the nearest bone (a skeleton that reaches every limb leaves
 /// no surface far from a bone), plus how far joints stand outside the surface (a joint is outside
 /// where it lies on the outer side of its nearest surface point's normal).
-pub fn fit_score(skeleton: &Skeleton, cloud: &PointCloud) -> f32 {
-    let bones: Vec<(Vec3, Vec3)> = skeleton
-        .parents
-        .iter()
-        .enumerate()
-        .map(|(j, p)| (skeleton.positions[p.unwrap_or(j)], skeleton.positions[j]))
-        .collect();
+pub fn fit_score(skeleton: &Skeleton, surface: &ScoredSurface) -> f32 {
+    let cloud = surface.cloud;
     let n = cloud.len().max(1) as f32;
-    let coverage: f32 = cloud
-        .positions
-        .iter()
-        .map(|&p| bones.iter().map(|&(a, b)| segment_distance(p, a, b)).fold(f32::INFINITY, f32::min))
-        .sum::<f32>()
-        / n;
+    let mut nearest_bone = vec![f32::INFINITY; cloud.len()];
+    for (j, p) in skeleton.parents.iter().enumerate() {
+        let (a, b) = (skeleton.positions[p.unwrap_or(j)], skeleton.positions[j]);
+        surface.columns.lower_to_segment(a, b, &mut nearest_bone);
+    }
+    let coverage = nearest_bone.iter().sum::<f32>() / n;
     let outside: f32 = skeleton
         .positions
         .iter()
         .map(|&j| {
-            let (k, _) = cloud
-                .positions
-                .iter()
-                .enumerate()
-                .map(|(k, &p)| (k, p.distance_squared(j)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap_or((0, 0.0));
+            let k = surface.columns.nearest(j).unwrap_or(0);
             (j - cloud.positions[k]).dot(cloud.normals[k]).max(0.0)
         })
         .sum::<f32>()
         / skeleton.len().max(1) as f32;
     coverage + outside
+}
+
+/// A surface sampling as [`fit_score`] reads it: the points with their normals, and the points
+/// by coordinate (each candidate's bones are measured against all of them).
+pub struct ScoredSurface<'a> {
+    cloud: &'a PointCloud,
+    columns: PointColumns,
+}
+
+impl<'a> ScoredSurface<'a> {
+    pub fn new(cloud: &'a PointCloud) -> Self {
+        Self { cloud, columns: PointColumns::new(&cloud.positions) }
+    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! mostly right, and turning the limbs into the parts that moved needs no network.
 
 use armo_core::{Quat, Skeleton, Vec3};
-use armo_geom::segment::segment_distance;
+use armo_geom::segment::{PointColumns, segment_distance};
 use armo_nn::PointCloud;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 
@@ -19,6 +19,12 @@ const SWEEPS: usize = 2;
 /// The least gain in misfit that moves a bone (model-space units): a turn that changes the
 /// misfit only in its rounding is no better fit.
 const MIN_GAIN: f32 = 1e-5;
+
+/// How much nearer than its nearest unmoved bone a medial point must be to the ball around a
+/// trial's moved bones before they are measured for it (model-space units, where the mesh is 2
+/// across): far more than the rounding of the distances compared, so a point skipped is one no
+/// moved bone comes nearer.
+const SKIP_MARGIN: f32 = 1e-4;
 
 /// Points along each bone (from its parent joint, as fractions of its length) that
 /// [`medial_misfit`] holds to the medial axis.
@@ -49,7 +55,7 @@ pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
     }
     let bones: Vec<(usize, usize)> = skeleton.bones().collect();
     let misfit = Misfit::new(&skeleton.positions, &bones, medial);
-    misfit.total(&[], &[], &misfit.nearest_unmoved(&[]))
+    misfit.total(&[], &skeleton.positions, &misfit.nearest_unmoved(&[]))
 }
 
 /// [`medial_misfit`]'s terms, kept by bone while the fit turns bones, so that a trial measures
@@ -58,6 +64,8 @@ pub fn medial_misfit(skeleton: &Skeleton, medial: &[Vec3]) -> f32 {
 /// Sums run in the same order as a whole measure, so a trial's misfit is the same number.
 struct Misfit<'a> {
     medial: &'a [Vec3],
+    /// The same points by coordinate, for a bone's distance to every one of them.
+    columns: PointColumns,
     /// The medial points, for the nearest one to a point along a bone.
     axis: ImmutableKdTree<f32, 3>,
     bones: &'a [(usize, usize)],
@@ -79,21 +87,29 @@ impl<'a> Misfit<'a> {
         let points: Vec<[f32; 3]> = medial.iter().map(|m| m.to_array()).collect();
         let axis = ImmutableKdTree::new_from_slice(&points)
             .expect("fewer than 2³² medial points (kiddo's only bulk-build error)");
-        let mut misfit = Misfit { medial, axis, bones, terms: Vec::new() };
+        let columns = PointColumns::new(medial);
+        let mut misfit = Misfit { medial, columns, axis, bones, terms: Vec::new() };
         misfit.terms = (0..bones.len()).map(|b| misfit.measure(positions, b)).collect();
         misfit
     }
 
     /// Bone `b`'s terms with its joints at `positions`.
     fn measure(&self, positions: &[Vec3], b: usize) -> BoneTerms {
-        let (a, c) = (positions[self.bones[b].0], positions[self.bones[b].1]);
-        BoneTerms {
-            to_bone: self.medial.iter().map(|&m| segment_distance(m, a, c)).collect(),
-            to_axis: BONE_SAMPLES.map(|t| {
-                let q = a.lerp(c, t).to_array();
-                self.axis.query(&q).nearest_one::<SquaredEuclidean<f32>>().execute().distance.sqrt()
-            }),
-        }
+        let (a, c) = self.segment(positions, b);
+        BoneTerms { to_bone: self.columns.segment_distances(a, c), to_axis: self.to_axis(positions, b) }
+    }
+
+    fn segment(&self, positions: &[Vec3], b: usize) -> (Vec3, Vec3) {
+        (positions[self.bones[b].0], positions[self.bones[b].1])
+    }
+
+    /// Distance from each of bone `b`'s [`BONE_SAMPLES`] to the nearest medial point.
+    fn to_axis(&self, positions: &[Vec3], b: usize) -> [f32; BONE_SAMPLES.len()] {
+        let (a, c) = self.segment(positions, b);
+        BONE_SAMPLES.map(|t| {
+            let q = a.lerp(c, t).to_array();
+            self.axis.query(&q).nearest_one::<SquaredEuclidean<f32>>().execute().distance.sqrt()
+        })
     }
 
     /// For each medial point, its distance to the nearest bone outside `moved` (sorted bone
@@ -110,23 +126,33 @@ impl<'a> Misfit<'a> {
         nearest
     }
 
-    /// The misfit with the bones `moved` (sorted) measured at `trial` (in that order) instead of
-    /// where they are, given `unmoved`, [`Self::nearest_unmoved`] of `moved`.
-    fn total(&self, moved: &[usize], trial: &[BoneTerms], unmoved: &[f32]) -> f32 {
+    /// The misfit with the bones `moved` (sorted) where `positions` puts them and the others
+    /// where they are, given `unmoved`, [`Self::nearest_unmoved`] of `moved`. A medial point
+    /// farther from the ball around the moved bones than from its nearest unmoved bone keeps
+    /// that distance unmeasured (most points, for a turn far down a limb); no moved bone could
+    /// be nearer, so the misfit is the number measuring every point gives.
+    fn total(&self, moved: &[usize], positions: &[Vec3], unmoved: &[f32]) -> f32 {
         if self.bones.is_empty() {
             return 0.0;
         }
+        let segments: Vec<(Vec3, Vec3)> = moved.iter().map(|&b| self.segment(positions, b)).collect();
+        let ends: Vec<Vec3> = segments.iter().flat_map(|&(a, c)| [a, c]).collect();
+        let ball = ball_around(&ends);
         // A minimum is the same whatever order its terms come in, so the nearest bone can be
         // the nearest unmoved one or a moved one.
-        let covered = unmoved
+        let covered = self
+            .medial
             .iter()
-            .enumerate()
-            .map(|(m, &d)| trial.iter().map(|terms| terms.to_bone[m]).fold(d, f32::min))
+            .zip(unmoved)
+            .map(|(&m, &d)| match ball {
+                Some((centre, radius)) if m.distance(centre) > radius + d + SKIP_MARGIN => d,
+                _ => segments.iter().map(|&(a, c)| segment_distance(m, a, c)).fold(d, f32::min),
+            })
             .sum::<f32>()
             / self.medial.len() as f32;
         let on_axis = (0..self.bones.len())
             .flat_map(|b| match moved.binary_search(&b) {
-                Ok(k) => trial[k].to_axis,
+                Ok(_) => self.to_axis(positions, b),
                 Err(_) => self.terms[b].to_axis,
             })
             .sum::<f32>()
@@ -134,10 +160,10 @@ impl<'a> Misfit<'a> {
         covered + on_axis
     }
 
-    /// Keeps a trial's terms for the bones it moved (as [`Self::total`]).
-    fn keep(&mut self, moved: &[usize], trial: Vec<BoneTerms>) {
-        for (&b, terms) in moved.iter().zip(trial) {
-            self.terms[b] = terms;
+    /// Keeps the terms of the bones `moved` where `positions` puts them.
+    fn keep(&mut self, moved: &[usize], positions: &[Vec3]) {
+        for &b in moved {
+            self.terms[b] = self.measure(positions, b);
         }
     }
 }
@@ -165,7 +191,7 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
         .collect();
     let mut best = skeleton.positions.clone();
     let mut terms = Misfit::new(&best, &bones, medial);
-    let mut best_misfit = terms.total(&[], &[], &terms.nearest_unmoved(&[]));
+    let mut best_misfit = terms.total(&[], &best, &terms.nearest_unmoved(&[]));
     let mut turn = max_turn_degrees.to_radians();
     for _ in 0..TURN_STEPS {
         let turns: Vec<Quat> = [Vec3::X, Vec3::Y, Vec3::Z]
@@ -182,21 +208,19 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
                 let pivot = best[parent];
                 let turned = &moved_by[child];
                 let unmoved = terms.nearest_unmoved(turned);
-                let (trial_misfit, trial, trial_terms) = turns
+                let (trial_misfit, trial) = turns
                     .iter()
                     .map(|&r| {
                         let mut trial = best.clone();
                         for &j in &subtrees[child] {
                             trial[j] = pivot + r * (best[j] - pivot);
                         }
-                        let trial_terms: Vec<BoneTerms> =
-                            turned.iter().map(|&b| terms.measure(&trial, b)).collect();
-                        (terms.total(turned, &trial_terms, &unmoved), trial, trial_terms)
+                        (terms.total(turned, &trial, &unmoved), trial)
                     })
                     .min_by(|a, b| a.0.total_cmp(&b.0))
                     .expect("six turns");
                 if trial_misfit < best_misfit - MIN_GAIN {
-                    terms.keep(turned, trial_terms);
+                    terms.keep(turned, &trial);
                     (best_misfit, best) = (trial_misfit, trial);
                     moved = true;
                 }
@@ -208,6 +232,14 @@ pub fn fit_pose(skeleton: &Skeleton, medial: &[Vec3], max_turn_degrees: f32) -> 
         turn /= 2.0;
     }
     Skeleton { positions: best, ..skeleton.clone() }
+}
+
+/// The centre of the box around `points` and the distance from it to the farthest of them: a
+/// ball holding every segment between them. None without points.
+fn ball_around(points: &[Vec3]) -> Option<(Vec3, f32)> {
+    let (lo, hi) = armo_core::bounds_of(points)?;
+    let centre = (lo + hi) / 2.0;
+    Some((centre, points.iter().map(|p| p.distance(centre)).fold(0.0, f32::max)))
 }
 
 /// Each joint with all the joints below it (itself first). Requires a valid skeleton.
@@ -339,8 +371,7 @@ mod tests {
             trial[j] = read.positions[1] + turn * (read.positions[j] - read.positions[1]);
         }
         let turned = [1, 2];
-        let trial_terms: Vec<BoneTerms> = turned.iter().map(|&b| terms.measure(&trial, b)).collect();
-        let measured = terms.total(&turned, &trial_terms, &terms.nearest_unmoved(&turned));
+        let measured = terms.total(&turned, &trial, &terms.nearest_unmoved(&turned));
         assert!(close(measured, whole_misfit(&trial, &bones, &medial)), "{measured}");
         assert!(!close(measured, medial_misfit(&read, &medial)), "the turn changes the misfit");
     }

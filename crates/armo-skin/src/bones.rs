@@ -1,4 +1,6 @@
 use armo_core::{Skeleton, Vec3};
+use armo_geom::segment::PointColumns;
+use rayon::prelude::*;
 
 /// A bone segment and the joint whose rotation moves it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,9 +30,24 @@ pub const LEAF_TAIL: f32 = 0.25;
 pub fn nearest_joint(p: Vec3, segments: &[Segment]) -> u32 {
     segments
         .iter()
-        .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+        .map(|s| (s.distance(p), s.joint))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
         .expect("a skeleton has segments")
-        .joint
+        .1
+}
+
+/// [`nearest_joint`] of each of `points`, the same joints: measured segment by segment over
+/// columns of points, which vectorises (`auto` skinning asks this of four points per triangle).
+pub fn nearest_joints(points: &[Vec3], segments: &[Segment]) -> Vec<u32> {
+    assert!(!segments.is_empty(), "a skeleton has segments");
+    let ends: Vec<(Vec3, Vec3)> = segments.iter().map(|s| (s.a, s.b)).collect();
+    points
+        .par_chunks(4096)
+        .flat_map_iter(|chunk| {
+            let owners = PointColumns::new(chunk).nearest_segments(&ends).expect("segments");
+            owners.into_iter().map(|k| segments[k].joint)
+        })
+        .collect()
 }
 
 /// The segments each joint owns: `j → child` for each child; a leaf owns a short bone past

@@ -1,6 +1,6 @@
 use armo_core::{Influence, Mesh, Skeleton, Skin, top_k_of};
 
-use crate::{SkinningError, SkinningMethod, check, nearest_joint, owned_segments};
+use crate::{SkinningError, SkinningMethod, check, nearest_joints, owned_segments};
 
 /// Weights ∝ 1/d² to each joint's nearest owned segment, top `k`, normalised. Straight-line
 /// distance: it bleeds across gaps (a hand near a thigh), which is what geodesics fix.
@@ -66,10 +66,9 @@ impl SkinningMethod for NearestBone {
     fn skin(&self, mesh: &Mesh, skeleton: &Skeleton) -> Result<Skin, SkinningError> {
         check(mesh, skeleton)?;
         let segments = owned_segments(skeleton);
-        let influences = mesh
-            .positions
-            .iter()
-            .map(|&p| vec![Influence { joint: nearest_joint(p, &segments), weight: 1.0 }])
+        let influences = nearest_joints(&mesh.positions, &segments)
+            .into_iter()
+            .map(|joint| vec![Influence { joint, weight: 1.0 }])
             .collect();
         Ok(Skin { influences })
     }

@@ -18,7 +18,7 @@ mod parts;
 use armo_core::{Mesh, Skeleton, Skin};
 use thiserror::Error;
 
-pub use bones::{LEAF_TAIL, Segment, nearest_joint, owned_segments};
+pub use bones::{LEAF_TAIL, Segment, nearest_joint, nearest_joints, owned_segments};
 pub use distance::{InverseDistance, NearestBone};
 pub use gvb::GeodesicVoxelBinding;
 pub use heat::BoneHeat;

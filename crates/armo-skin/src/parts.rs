@@ -12,10 +12,9 @@
 
 use std::str::FromStr;
 
-use armo_core::{Influence, Mesh, Skeleton, Skin, Welded};
-use rayon::prelude::*;
+use armo_core::{Influence, Mesh, Skeleton, Skin, Vec3, Welded};
 
-use crate::{Segment, SkinningError, SkinningMethod, check, nearest_joint, owned_segments};
+use crate::{Segment, SkinningError, SkinningMethod, check, nearest_joint, nearest_joints, owned_segments};
 
 /// Which parts are bound rigidly.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,29 +108,31 @@ const WHOLE_MODEL: f64 = 0.9;
 /// area. A part without triangles (loose vertices) votes with its vertices, one unit each.
 fn part_votes(welded: &Welded, segments: &[Segment], joints: usize) -> Vec<Vec<f64>> {
     let mut votes = vec![vec![0.0f64; joints]; welded.part_count];
-    let nearest_joint = |p| nearest_joint(p, segments) as usize;
-    // The nearest-segment searches dominate; they run in parallel, the sums in triangle order.
-    let triangle_votes: Vec<(usize, f64, [usize; 4])> = welded
+    let corners = |t: &[u32; 3]| t.map(|i| welded.positions[i as usize]);
+    let points: Vec<Vec3> = welded
         .triangles
-        .par_iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| welded.positions[i as usize]);
+        .iter()
+        .flat_map(|t| {
+            let [a, b, c] = corners(t);
             let centroid = (a + b + c) / 3.0;
-            let points = [centroid, (centroid + a) * 0.5, (centroid + b) * 0.5, (centroid + c) * 0.5];
-            let area = 0.5 * (b - a).cross(c - a).length() as f64;
-            (welded.part_of[t[0] as usize] as usize, area, points.map(nearest_joint))
+            [centroid, (centroid + a) * 0.5, (centroid + b) * 0.5, (centroid + c) * 0.5]
         })
         .collect();
+    // The nearest-segment searches dominate; the sums run in triangle order.
+    let owners = nearest_joints(&points, segments);
     let mut has_area = vec![false; welded.part_count];
-    for (part, area, joints) in triangle_votes {
-        for j in joints {
-            votes[part][j] += area / 4.0;
+    for (t, joints) in welded.triangles.iter().zip(owners.chunks_exact(4)) {
+        let [a, b, c] = corners(t);
+        let area = 0.5 * (b - a).cross(c - a).length() as f64;
+        let part = welded.part_of[t[0] as usize] as usize;
+        for &j in joints {
+            votes[part][j as usize] += area / 4.0;
         }
         has_area[part] |= area > 0.0;
     }
     for (v, &p) in welded.positions.iter().zip(&welded.part_of) {
         if !has_area[p as usize] {
-            votes[p as usize][nearest_joint(*v)] += 1.0;
+            votes[p as usize][nearest_joint(*v, segments) as usize] += 1.0;
         }
     }
     votes
