@@ -613,6 +613,42 @@ mod tests {
         mesh
     }
 
+    /// [`fit_score`] is what its doc says, measured point by point: the mean distance from each
+    /// surface point to the nearest bone (a root's own point counts as one) plus the mean over
+    /// joints of how far each stands outside its nearest surface point.
+    #[test]
+    fn the_fit_score_is_the_surfaces_distance_to_the_bones_plus_the_joints_outside() {
+        use armo_geom::segment::segment_distance;
+        let cloud = PointCloud::sample(&lopsided(), 512, 3).unwrap();
+        let surface = ScoredSurface::new(&cloud);
+        let by_point = |s: &Skeleton| {
+            let bones: Vec<(Vec3, Vec3)> = s
+                .parents
+                .iter()
+                .enumerate()
+                .map(|(j, p)| (s.positions[p.unwrap_or(j)], s.positions[j]))
+                .collect();
+            let nearest_bone =
+                |p: Vec3| bones.iter().map(|&(a, b)| segment_distance(p, a, b)).fold(f32::INFINITY, f32::min);
+            let covered = cloud.positions.iter().map(|&p| nearest_bone(p)).sum::<f32>() / cloud.len() as f32;
+            let outside = s
+                .positions
+                .iter()
+                .map(|&j| {
+                    let distance = |k: usize| cloud.positions[k].distance_squared(j);
+                    let k = (0..cloud.len()).min_by(|&a, &b| distance(a).total_cmp(&distance(b))).unwrap();
+                    (j - cloud.positions[k]).dot(cloud.normals[k]).max(0.0)
+                })
+                .sum::<f32>()
+                / s.len() as f32;
+            covered + outside
+        };
+        let (near, beside) = (chain(0.0), chain(1.5));
+        assert_eq!(fit_score(&near, &surface), by_point(&near));
+        assert_eq!(fit_score(&beside, &surface), by_point(&beside));
+        assert!(fit_score(&near, &surface) < fit_score(&beside, &surface), "a chain off the mesh fits worse");
+    }
+
     #[test]
     fn each_cloud_of_a_pick_gives_its_own_greedy_skeleton_and_a_share_of_the_rest() {
         let learned = Learned::shipped().unwrap();

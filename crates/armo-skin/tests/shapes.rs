@@ -3,6 +3,7 @@
 use armo_core::{Mesh, Skeleton, Vec3};
 use armo_skin::{
     BoneHeat, GeodesicVoxelBinding, InverseDistance, NearestBone, PartAware, RigidParts, SkinningMethod,
+    nearest_joint, nearest_joints, owned_segments,
 };
 use armo_testkit::rigged_tube;
 
@@ -199,4 +200,23 @@ fn a_part_that_sees_no_bone_still_gets_weights() {
             assert!(skin.weight(v, 1) > 0.5, "{}: vertex {v}: {:?}", method.name(), skin.influences[v]);
         }
     }
+}
+
+/// The joints nearest many points at once (measured over columns of points, in chunks) are
+/// those nearest each point alone, ties to the lowest joint included.
+#[test]
+fn nearest_joints_of_many_points_are_each_points_nearest_joint() {
+    let (mesh, skeleton) = bent_tube();
+    let segments = owned_segments(&skeleton);
+    // More points than one chunk, and points exactly between two joints' bones.
+    let mut points: Vec<Vec3> = (0..9000)
+        .map(|i| {
+            let f = i as f32;
+            Vec3::new((f * 0.013).sin() * 1.4, (f * 0.007).cos() * 1.3 + 0.6, (f * 0.011).sin() * 0.3)
+        })
+        .collect();
+    points.extend(mesh.positions.iter().copied());
+    points.push(skeleton.positions[1]);
+    let each: Vec<u32> = points.iter().map(|&p| nearest_joint(p, &segments)).collect();
+    assert_eq!(nearest_joints(&points, &segments), each);
 }
