@@ -124,14 +124,33 @@ fn welded_extent(points: &[Vec3]) -> f64 {
         .map_or(1.0, |(lo, hi)| ((hi - lo).max_element() as f64).max(f64::MIN_POSITIVE))
 }
 
+/// Segments tried for visibility per vertex, nearest first: a vertex that sees none of its three
+/// nearest takes its heat by diffusion from its neighbours instead of from a farther bone. Trying
+/// every segment cost a vertex hidden from all of them one ray cast each, most of `auto`
+/// skinning's time on a 55-joint rig (`armo bench rig --candidates 1`: 252–262 ms → 109–120 ms),
+/// and the far bones it found were worse heat sources. Chosen on the 256 generated tuning models
+/// with their exact weights (`armo eval --skin-method`; L1 / deformation %): `auto` 0.476 / 2.24
+/// with every segment, 0.473 / 2.18 with 1, 0.478 / 2.21 with 2, 0.474 / 2.22 with 3; bone heat
+/// alone 0.916 / 3.70 against 0.917 / 3.61 with 3. One try lost influence recall there (83.5
+/// against 84.3) and deformation on the shared real models (3.49 against 3.42), so three, which is
+/// level for `auto` on 512 held-out generated models (0.471 / 2.29 → 0.472 / 2.29) and the shared
+/// ones (0.552 / 3.42 → 0.554 / 3.42; docs/RESULTS.md, session 31).
+const VISIBILITY_TRIES: usize = 3;
+
 /// The nearest bones of `p` among those `usable` accepts (given the distance and the segment),
-/// ties included; `None` when it accepts none.
-fn nearest_bones(p: Vec3, segments: &[Segment], usable: impl Fn(f32, &Segment) -> bool) -> Option<Source> {
+/// ties included, looking no further than the nearest `tries` segments for the first; `None`
+/// when it accepts none of those.
+fn nearest_bones(
+    p: Vec3,
+    segments: &[Segment],
+    tries: usize,
+    usable: impl Fn(f32, &Segment) -> bool,
+) -> Option<Source> {
     let mut by_distance: Vec<(f32, &Segment)> = segments.iter().map(|s| (s.distance(p), s)).collect();
     by_distance.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.joint.cmp(&b.1.joint)));
     let mut found: Option<Source> = None;
-    for (d, s) in by_distance {
-        if found.as_ref().is_some_and(|f| d > f.distance * TIE) {
+    for (tried, (d, s)) in by_distance.into_iter().enumerate() {
+        if found.as_ref().is_some_and(|f| d > f.distance * TIE) || (found.is_none() && tried == tries) {
             break;
         }
         if usable(d, s) {
@@ -145,11 +164,12 @@ fn nearest_bones(p: Vec3, segments: &[Segment], usable: impl Fn(f32, &Segment) -
 }
 
 fn nearest(p: Vec3, segments: &[Segment]) -> Source {
-    nearest_bones(p, segments, |_, _| true).expect("a skeleton has segments")
+    nearest_bones(p, segments, usize::MAX, |_, _| true).expect("a skeleton has segments")
 }
 
 /// The nearest bones from whose closest point a straight line reaches `p` without crossing the
-/// surface first; `None` when every bone is hidden (or the mesh has no surface).
+/// surface first, among the [`VISIBILITY_TRIES`] nearest segments; `None` when those are hidden
+/// (or the mesh has no surface).
 fn nearest_visible(
     p: Vec3,
     segments: &[Segment],
@@ -161,7 +181,7 @@ fn nearest_visible(
     };
     // The surface the ray ends on counts as reached: a hit within this of `p` is `p`'s own.
     let tolerance = (1e-4 * scale) as f32;
-    nearest_bones(p, segments, |d, s| {
+    nearest_bones(p, segments, VISIBILITY_TRIES, |d, s| {
         let from = s.a + (s.b - s.a) * armo_geom::segment::closest_parameter(p, s.a, s.b);
         d <= tolerance || query.ray_hit(from, (p - from) / d, d).is_none_or(|hit| hit >= d - tolerance)
     })
