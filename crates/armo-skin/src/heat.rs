@@ -5,7 +5,8 @@
 //! bones: `(L + A·H) w_j = A·H·p_j`, with `L` the cotangent stiffness of the welded mesh, `A`
 //! the vertex areas, `H_i = c / d_i²` for `d_i` the distance from vertex `i` to its nearest
 //! *visible* bone (a segment from which a straight line reaches the vertex without crossing the
-//! surface), and `p_j(i) = 1` where that bone is one of `j`'s. One sparse Cholesky factorisation
+//! surface; looked for among the vertex's three nearest segments, past which a vertex takes its
+//! heat from its neighbours), and `p_j(i) = 1` where that bone is one of `j`'s. One sparse Cholesky factorisation
 //! (faer) serves every joint.
 //!
 //! Where Blender leaves vertices without weight, armo does not:
