@@ -5,7 +5,13 @@ use glam::Vec3;
 
 /// Index of the point of `points` nearest `p` (the first of equals); `None` when there is none.
 pub fn nearest_point(p: Vec3, points: &[Vec3]) -> Option<usize> {
-    (0..points.len()).min_by(|&a, &b| points[a].distance_squared(p).total_cmp(&points[b].distance_squared(p)))
+    // Each distance measured once (a comparison of two would measure both again).
+    points
+        .iter()
+        .map(|q| q.distance_squared(p))
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
 }
 
 #[cfg(test)]

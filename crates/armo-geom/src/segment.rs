@@ -107,9 +107,9 @@ impl PointColumns {
                 apply(o, (dx * dx + dy * dy + dz * dz).sqrt());
             }
         } else {
-            // A point segment: the distance to `a` (the parameter is 0).
+            // A point segment: the distance to `a` (the parameter is 0, and `a + ab·0` is `a`).
             for (o, ((&x, &y), &z)) in out.iter_mut().zip(points) {
-                let (dx, dy, dz) = (x - (a.x + ab.x * 0.0), y - (a.y + ab.y * 0.0), z - (a.z + ab.z * 0.0));
+                let (dx, dy, dz) = (x - a.x, y - a.y, z - a.z);
                 apply(o, (dx * dx + dy * dy + dz * dz).sqrt());
             }
         }
