@@ -678,6 +678,35 @@ fn image_size(path: &Path) -> (u32, u32) {
 }
 
 #[test]
+fn eval_writes_a_review_sheet_per_model_and_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = dir.path().join("gt");
+    let made = armo(&["synth", "--count", "2", "--seed", "5", "--out", gt.to_str().unwrap()]);
+    assert!(made.status.success(), "{}", text(&made.stderr));
+    let sheets = dir.path().join("sheets");
+    let args = ["eval", "--gt", gt.to_str().unwrap(), "--method", "geometric", "--poses", "1"];
+    let out = armo(&[&args[..], &["--sheets", sheets.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let mut names: Vec<String> = std::fs::read_dir(&sheets)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    // Two models, each at rest and in one pose.
+    assert_eq!(names.len(), 4, "{names:?}");
+    assert_eq!(names.iter().filter(|n| n.ends_with("_pose_1.png")).count(), 2, "{names:?}");
+    for name in &names {
+        // Two panels (GT and prediction) of two 256-pixel views, over a caption strip.
+        assert_eq!(image_size(&sheets.join(name)), (1024, 270), "{name}");
+    }
+    // Sheets are of a method's predictions.
+    let refused =
+        armo(&["eval", "--gt", gt.to_str().unwrap(), "--pred", gt.to_str().unwrap(), "--sheets", "x"]);
+    assert!(!refused.status.success());
+    assert!(text(&refused.stderr).contains("--sheets needs --method"), "{}", text(&refused.stderr));
+}
+
+#[test]
 fn eval_over_several_seeds_reports_each_and_their_mean() {
     let dir = tempfile::tempdir().unwrap();
     let gt = dir.path().join("gt");

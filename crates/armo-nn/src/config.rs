@@ -207,6 +207,18 @@ pub struct DirectConfig {
     /// the first step. 0 = cross-entropy alone.
     #[serde(default)]
     pub latent_loss: f32,
+    /// Weight of a dense auxiliary loss on the point encoder (RigNet's displacement target):
+    /// from the shape tokens, a head predicts for [`OFFSET_POINTS`](crate::direct::OFFSET_POINTS)
+    /// of the points the offset to the nearest bone, and its squared error (model space × 10)
+    /// is added per target token. Every point then asks where the skeleton is near it, a local
+    /// question a pose does not change the form of. 0 = no head (every run before it). A run can
+    /// grow the head onto a trained rigger without it; inference does not use it.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub offset_loss: f32,
+}
+
+fn is_zero(weight: &f32) -> bool {
+    *weight == 0.0
 }
 
 impl DirectConfig {
@@ -223,8 +235,8 @@ impl DirectConfig {
         if self.points == 0 || self.mlp_ratio == 0 {
             return Err("points and mlp_ratio must be positive".into());
         }
-        if !self.latent_loss.is_finite() || self.latent_loss < 0.0 {
-            return Err("latent_loss must be a finite weight ≥ 0".into());
+        if [self.latent_loss, self.offset_loss].iter().any(|w| !w.is_finite() || *w < 0.0) {
+            return Err("latent_loss and offset_loss must be finite weights ≥ 0".into());
         }
         check_counts(&[
             ("points", self.points, 1 << 16),

@@ -1,7 +1,9 @@
 //! The direct variant of the learned rigger: shape tokens from the point encoder, mapped to the
 //! ArAE latent's size, are the prefix the ArAE's decoder reads (no diffusion). The decoder starts
 //! from a trained ArAE and is fine-tuned with the encoder by next-token cross-entropy. With
-//! `decoder_reads_shape`, each decoder layer also cross-attends to the shape tokens.
+//! `decoder_reads_shape`, each decoder layer also cross-attends to the shape tokens. With
+//! `offset_loss`, a training-only head asks the shape tokens for each point's offset to the
+//! nearest bone.
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
@@ -11,7 +13,7 @@ use crate::ArAe;
 use crate::batch::Batch;
 use crate::config::{ArAeConfig, DirectConfig};
 use crate::diffusion::LatentStats;
-use crate::nn::draw_parameters;
+use crate::nn::{CrossBlock, draw_parameters};
 use crate::points::PointEncoder;
 
 #[derive(Module, Debug)]
@@ -22,6 +24,25 @@ pub struct DirectRigger {
     to_decoder: Option<Linear>,
     /// The ArAE whose decoder turns the prefix into tokens (its encoder is not used).
     pub arae: ArAe,
+    /// The auxiliary bone-offset head (training only), with `offset_loss` > 0.
+    offsets: Option<OffsetHead>,
+}
+
+/// Points the bone-offset loss is measured on: the first of each cloud, whose points are drawn
+/// in random order, so a random subset (a quarter of 1,024 costs a quarter of the head).
+pub const OFFSET_POINTS: usize = 256;
+
+/// Offsets are learnt in model space × this, so that a typical one (a tenth of the model's
+/// half-size) is of order 1, as the normalised latents are.
+const OFFSET_SCALE: f32 = 10.0;
+
+/// Each point's query (its embedding) cross-attends to the shape tokens; a linear map gives
+/// its offset to the nearest bone. What the point encoder must then keep in its tokens is
+/// where the skeleton runs near every part of the surface.
+#[derive(Module, Debug)]
+struct OffsetHead {
+    read: CrossBlock,
+    out: Linear,
 }
 
 impl DirectRigger {
@@ -47,7 +68,15 @@ impl DirectRigger {
         } else {
             (None, arae)
         };
-        Self { shape, to_latent, to_decoder, arae }
+        let offsets = (config.offset_loss > 0.0).then(|| {
+            let head = OffsetHead {
+                read: CrossBlock::new(config.d_model, config.heads, 1, device),
+                out: LinearConfig::new(config.d_model, 3).init(device),
+            };
+            draw_parameters(&head);
+            head
+        });
+        Self { shape, to_latent, to_decoder, arae, offsets }
     }
 
     /// The rigger with every part a run may grow silenced (point-encoder rereads and depth
@@ -63,7 +92,7 @@ impl DirectRigger {
     /// Whether the tensor at `path` belongs to a part a run may grow onto a trained rigger
     /// without it (see [`with_silent_growth`](Self::with_silent_growth)).
     pub fn is_growable(path: &str) -> bool {
-        ["shape.rereads.", "shape.depth_embedding.", "arae.shape_reads.", "to_decoder."]
+        ["shape.rereads.", "shape.depth_embedding.", "arae.shape_reads.", "to_decoder.", "offsets."]
             .iter()
             .any(|part| path.starts_with(part))
     }
@@ -71,7 +100,10 @@ impl DirectRigger {
     /// The decoder's condition of point features `[B, N, F]`: the prefix latent `[B, M, C]`,
     /// with the shape tokens beside it when the decoder reads them (see [`ArAe::logits`]).
     pub fn condition(&self, points: Tensor<3>) -> Tensor<3> {
-        let shape = self.shape.forward(points);
+        self.condition_of(self.shape.forward(points))
+    }
+
+    fn condition_of(&self, shape: Tensor<3>) -> Tensor<3> {
         let latent = self.to_latent.forward(shape.clone());
         match &self.to_decoder {
             Some(to_decoder) => Tensor::cat(vec![latent, to_decoder.forward(shape)], 2),
@@ -82,24 +114,39 @@ impl DirectRigger {
     /// Next-token cross-entropy of the skeletons of `batch` given their shapes' points, summed
     /// over the targets; with `target` (normalised latents of the true skeletons, `stats` and a
     /// weight), plus weight × each example's mean squared distance of the normalised prefix to
-    /// its latent, once per target token of that example. So the sum over a batch is the same
-    /// however the batch is split into shards.
+    /// its latent, once per target token of that example; with `offsets` (`[B, K, 3]`, the
+    /// first K points' [bone offsets](crate::points::bone_offsets), K ≤ [`OFFSET_POINTS`]) and
+    /// the offset head, plus `offset_loss` × each example's mean squared error of them, in the
+    /// same way. So the sum over a batch is the same however the batch is split into shards.
     pub fn loss_sum(
         &self,
         points: Tensor<3>,
         batch: &Batch,
         target: Option<(Tensor<3>, &LatentStats, f32)>,
+        offsets: Option<(Tensor<3>, f32)>,
     ) -> Tensor<1> {
-        let condition = self.condition(points);
+        let (shape, embedded) = self.shape.forward_with_points(points);
+        let condition = self.condition_of(shape.clone());
         let latent = self.arae.latent_of(condition.clone());
-        let tokens = self.arae.decoding_loss_sum(condition, batch);
+        let mut tokens = self.arae.decoding_loss_sum(condition, batch);
+        let targets_per_example = || batch.target_weights.clone().sum_dim(1);
+        if let (Some(head), Some((offsets, weight))) = (&self.offsets, offsets)
+            && weight > 0.0
+        {
+            let [b, k, _] = offsets.dims();
+            let [_, _, d] = embedded.dims();
+            let queries = embedded.slice([0..b, 0..k, 0..d]);
+            let predicted = head.out.forward(head.read.forward(queries, shape, None));
+            let error =
+                (predicted - offsets * OFFSET_SCALE as f64).powi_scalar(2).reshape([b, k * 3]).mean_dim(1);
+            tokens = tokens + (error * targets_per_example()).sum() * weight as f64;
+        }
         match target {
             Some((target, stats, weight)) if weight > 0.0 => {
                 let [b, m, c] = target.dims();
                 let distance =
                     (stats.normalize(latent) - target).powi_scalar(2).reshape([b, m * c]).mean_dim(1);
-                let targets_per_example = batch.target_weights.clone().sum_dim(1);
-                tokens + (distance * targets_per_example).sum() * weight as f64
+                tokens + (distance * targets_per_example()).sum() * weight as f64
             }
             _ => tokens,
         }
@@ -124,6 +171,7 @@ mod tests {
             decoder_reads_shape,
             mlp_ratio: 2,
             latent_loss: 0.0,
+            offset_loss: 0.0,
         }
     }
 
@@ -154,10 +202,9 @@ mod tests {
         let base_points = all_points.clone().slice([0..2, 0..16, 0..with_depth.base_width()]);
         let before = logits(&trained, base_points.clone());
         let gap = |a: &[f32], b: &[f32]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
-        // Rereads alone, decoder shape reads alone, depth alone, and all three.
-        for grown_config in
-            [config(2, false, false), config(0, true, false), config(0, false, true), config(2, true, true)]
-        {
+        // Rereads alone, decoder shape reads alone, depth alone, and all three with the offset head.
+        let all = DirectConfig { offset_loss: 1.0, ..config(2, true, true) };
+        for grown_config in [config(2, false, false), config(0, true, false), config(0, false, true), all] {
             let points = if grown_config.point_depth { all_points.clone() } else { base_points.clone() };
             let load = |model| crate::load_grown_module(model, &path, DirectRigger::is_growable).unwrap();
             let (grown, mut grown_paths) = load(rigger(&grown_config, &device).with_silent_growth());
@@ -188,7 +235,7 @@ mod tests {
         let device = Device::flex();
         device.seed(5);
         let arae_config = ArAeConfig::tiny();
-        let config = DirectConfig { latent_loss: 1.0, ..config(1, true, true) };
+        let config = DirectConfig { latent_loss: 1.0, offset_loss: 0.5, ..config(1, true, true) };
         let rigger = rigger(&config, &device);
         // Chains of 1 to 4 joints: examples of different lengths, as training shards them.
         let examples: Vec<Example> = (1..=4usize)
@@ -207,16 +254,23 @@ mod tests {
         let points = Tensor::<3>::random([4, 16, width], Distribution::Normal(0.0, 1.0), &device);
         let [m, c] = [arae_config.latent_tokens, arae_config.latent_channels];
         let latents = Tensor::<3>::random([4, m, c], Distribution::Normal(0.0, 1.0), &device);
+        let offsets = Tensor::<3>::random([4, 5, 3], Distribution::Normal(0.0, 0.1), &device);
         let stats = LatentStats { mean: vec![0.1; c], std: vec![2.0; c] };
         let loss = |from: usize, to: usize| {
             let batch =
                 Batch::new(&examples[from..to], arae_config.vocab(), arae_config.frequency_bands, &device);
             let target = latents.clone().slice(from..to);
+            let offsets = Some((offsets.clone().slice(from..to), 0.5));
             rigger
-                .loss_sum(points.clone().slice(from..to), &batch, Some((target, &stats, 1.0)))
+                .loss_sum(points.clone().slice(from..to), &batch, Some((target, &stats, 1.0)), offsets)
                 .into_scalar::<f32>()
         };
         let whole = loss(0, 4);
+        let batch = Batch::new(&examples, arae_config.vocab(), arae_config.frequency_bands, &device);
+        let without_offsets = rigger
+            .loss_sum(points.clone(), &batch, Some((latents.clone(), &stats, 1.0)), None)
+            .into_scalar::<f32>();
+        assert!(whole > without_offsets + 1e-3, "the offset term counts: {whole} against {without_offsets}");
         for cut in 1..4 {
             let shards = loss(0, cut) + loss(cut, 4);
             assert!((whole - shards).abs() < 1e-3 * whole.abs(), "cut at {cut}: {whole} against {shards}");

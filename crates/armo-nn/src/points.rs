@@ -139,6 +139,27 @@ impl PointCloud {
     }
 }
 
+/// For each of `points`, the offset to the nearest point of `skeleton`'s bones (to its joint
+/// where it has no bone): RigNet's displacement target. Empty for an empty skeleton.
+pub fn bone_offsets(points: &[Vec3], skeleton: &armo_core::Skeleton) -> Vec<Vec3> {
+    let mut segments: Vec<(Vec3, Vec3)> =
+        skeleton.bones().map(|(p, c)| (skeleton.positions[p], skeleton.positions[c])).collect();
+    if segments.is_empty() {
+        segments.extend(skeleton.positions.first().map(|&j| (j, j)));
+    }
+    let Some(nearest) = armo_geom::segment::PointColumns::new(points).nearest_segments(&segments) else {
+        return Vec::new();
+    };
+    points
+        .iter()
+        .zip(nearest)
+        .map(|(&p, s)| {
+            let (a, b) = segments[s];
+            a + (b - a) * armo_geom::segment::closest_parameter(p, a, b) - p
+        })
+        .collect()
+}
+
 /// Features `[B, N, F]` of equally sized point clouds.
 pub fn point_batch(clouds: &[&PointCloud], features: PointFeatures, device: &Device) -> Tensor<3> {
     let n = clouds.first().map_or(0, |c| c.len());
@@ -227,6 +248,11 @@ impl PointEncoder {
     }
 
     pub fn forward(&self, features: Tensor<3>) -> Tensor<3> {
+        self.forward_with_points(features).0
+    }
+
+    /// The shape tokens `[B, Q, D]` and the embedded points `[B, N, D]` they were read from.
+    pub fn forward_with_points(&self, features: Tensor<3>) -> (Tensor<3>, Tensor<3>) {
         let [b, n, width] = features.dims();
         let [q, d] = self.queries.dims();
         let base = self.embedding.weight.dims()[0];
@@ -248,13 +274,38 @@ impl PointEncoder {
                 h = block.forward(h, false);
             }
         }
-        self.norm.forward(h)
+        (self.norm.forward(h), points)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bone_offset_reaches_the_nearest_point_of_the_nearest_bone() {
+        // An L: root at the origin, a bone up to (0, 1, 0), then one along x to (1, 1, 0).
+        let skeleton = armo_core::Skeleton {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            positions: vec![Vec3::ZERO, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)],
+            parents: vec![None, Some(0), Some(1)],
+        };
+        let points = [
+            Vec3::new(0.2, 0.5, 0.0),  // beside the first bone
+            Vec3::new(0.5, 1.3, 0.1),  // above the second
+            Vec3::new(1.5, 1.0, 0.0),  // past the last joint
+            Vec3::new(0.0, -0.4, 0.0), // below the root
+        ];
+        let expected = [Vec3::new(-0.2, 0.0, 0.0), Vec3::new(0.0, -0.3, -0.1), Vec3::X * -0.5, Vec3::Y * 0.4];
+        for (offset, want) in bone_offsets(&points, &skeleton).iter().zip(expected) {
+            assert!(offset.distance(want) < 1e-6, "{offset} against {want}");
+        }
+        let lone =
+            armo_core::Skeleton { names: vec!["a".into()], positions: vec![Vec3::Y], parents: vec![None] };
+        assert_eq!(bone_offsets(&[Vec3::ZERO], &lone), vec![Vec3::Y], "a lone joint is its own bone");
+        let empty = armo_core::Skeleton { names: vec![], positions: vec![], parents: vec![] };
+        assert!(bone_offsets(&points, &empty).is_empty());
+    }
 
     #[test]
     fn merged_clouds_keep_every_point_with_its_normal_in_order() {

@@ -115,12 +115,17 @@ fn prediction_path(dir: &Path, entry: &ManifestEntry) -> Option<PathBuf> {
     candidates.into_iter().find(|c| c.is_file())
 }
 
+/// Called with each method's prediction as it is measured: the row (its metrics), the GT model
+/// as the method saw it (posed where the row is) and the predicted skeleton. For review sheets.
+pub type OnPrediction<'a> = &'a (dyn Fn(&Row, &Model, &armo_core::Skeleton) + Sync);
+
 fn evaluate_one(
     gt_dir: &Manifest,
     entry: &ManifestEntry,
     pose: (usize, Poses),
     source: &EvalSource,
     with_skin: bool,
+    on_prediction: Option<OnPrediction>,
 ) -> Row {
     let mut row = Row {
         id: armo_eval::posed_id(&entry.id, pose.0),
@@ -129,7 +134,8 @@ fn evaluate_one(
         skin: None,
         error: None,
     };
-    let result = (|| -> Result<()> {
+    let mut predicted = None;
+    let result = (|| -> Result<Model> {
         let gt = posed(armo_io::read_model(&gt_dir.path_of(entry))?, &entry.id, pose.0, pose.1);
         let gt_rig = gt.rig.as_ref().ok_or_else(|| anyhow!("ground truth has no skeleton"))?;
         match source {
@@ -150,8 +156,9 @@ fn evaluate_one(
             }
             EvalSource::Methods { skeleton, skinning } => {
                 if let Some(method) = skeleton {
-                    let predicted = method.skeleton(&gt.mesh)?;
-                    row.skeleton = Some(skeleton_metrics(&predicted, &gt_rig.skeleton, &gt.mesh));
+                    let skeleton = method.skeleton(&gt.mesh)?;
+                    row.skeleton = Some(skeleton_metrics(&skeleton, &gt_rig.skeleton, &gt.mesh));
+                    predicted = Some(skeleton);
                 }
                 if let Some(method) = skinning {
                     let weights = method.skin(&gt.mesh, &gt_rig.skeleton)?;
@@ -159,31 +166,39 @@ fn evaluate_one(
                 }
             }
         }
-        Ok(())
+        Ok(gt)
     })();
-    if let Err(e) = result {
-        row.skeleton = None;
-        row.skin = None;
-        row.error = Some(format!("{e:#}"));
+    match result {
+        Ok(gt) => {
+            if let (Some(on_prediction), Some(skeleton)) = (on_prediction, &predicted) {
+                on_prediction(&row, &gt, skeleton);
+            }
+        }
+        Err(e) => {
+            row.skeleton = None;
+            row.skin = None;
+            row.error = Some(format!("{e:#}"));
+        }
     }
     row
 }
 
 /// Evaluates `source` on every GT model (in parallel), at rest and in `poses`; `tick` is called
-/// once per model and pose done.
+/// once per model and pose done, and `on_prediction` (if given) with each method's skeleton.
 pub fn evaluate(
     gt: &GroundTruth,
     source: &EvalSource,
     poses: Poses,
     with_skin: bool,
     tick: &(dyn Fn() + Sync),
+    on_prediction: Option<OnPrediction>,
 ) -> Table {
     let jobs: Vec<(&ManifestEntry, usize)> =
         gt.manifest.entries.iter().flat_map(|e| (0..=poses.count).map(move |k| (e, k))).collect();
     let rows = jobs
         .par_iter()
         .map(|&(entry, k)| {
-            let row = evaluate_one(&gt.manifest, entry, (k, poses), source, with_skin);
+            let row = evaluate_one(&gt.manifest, entry, (k, poses), source, with_skin, on_prediction);
             tick();
             row
         })

@@ -10,7 +10,8 @@
 use std::path::{Path, PathBuf};
 
 use armo_core::LabelledModel;
-use armo_nn::points::{PointFeatures, Sampling, point_batch};
+use armo_nn::direct::OFFSET_POINTS;
+use armo_nn::points::{PointFeatures, Sampling, bone_offsets, point_batch};
 use armo_nn::rigger::{ARAE_CONFIG, ARAE_WEIGHTS, LATENT_STATS};
 use armo_nn::{
     ArAe, ArAeConfig, Batch, DecodeOptions, Denoiser, DenoiserConfig, DiffusionBatch, DirectConfig,
@@ -122,11 +123,13 @@ fn check_data(d: &RigDataConfig, t: &TrainConfig) -> Result<(), String> {
     t.validate()
 }
 
-/// One training example: a shape's points and its skeleton's tokens.
+/// One training example: a shape's points, its skeleton's tokens, and the first
+/// [`OFFSET_POINTS`] points' offsets to the nearest bone (the offset loss's targets).
 #[derive(Clone, Debug)]
 pub struct RigExample {
     pub cloud: PointCloud,
     pub skeleton: Example,
+    pub offsets: Vec<armo_core::Vec3>,
 }
 
 /// Everything the rigger's batches are drawn from.
@@ -207,7 +210,9 @@ impl RigTrainingSet {
             cloud = cloud.mirrored();
             skeleton.positions.iter_mut().for_each(|p| p.x = -p.x);
         }
-        Some(RigExample { cloud, skeleton: Example::new(&skeleton, ORDERING, self.quantizer) })
+        let first = &cloud.positions[..cloud.len().min(OFFSET_POINTS)];
+        let offsets = bone_offsets(first, &skeleton);
+        Some(RigExample { cloud, skeleton: Example::new(&skeleton, ORDERING, self.quantizer), offsets })
     }
 
     /// Held-out generated shapes at rest: `count`, categories in turn, seeds no run trains on.
@@ -327,6 +332,14 @@ impl FrozenArAe {
             })
             .collect()
     }
+}
+
+/// The bone offsets `[B, K, 3]` of `examples`, K the fewest any has (all have as many points).
+fn offset_batch(examples: &[RigExample], device: &Device) -> Tensor<3> {
+    let k = examples.iter().map(|e| e.offsets.len()).min().unwrap_or(0);
+    let data: Vec<f32> =
+        examples.iter().flat_map(|e| e.offsets[..k].iter().flat_map(|o| o.to_array())).collect();
+    Tensor::from_data(TensorData::new(data, [examples.len(), k, 3]), device)
 }
 
 fn point_features(shapes: &[HeldOutShape], features: PointFeatures, device: &Device) -> Tensor<3> {
@@ -512,6 +525,8 @@ pub struct DirectShard {
     tokens: Batch,
     /// Normalised latents of the true skeletons (with `model.latent_loss` > 0).
     latents: Option<Tensor<3>>,
+    /// The examples' bone offsets `[B, K, 3]` (with `model.offset_loss` > 0).
+    offsets: Option<Tensor<3>>,
 }
 
 impl Task for DirectTask<'_> {
@@ -568,10 +583,12 @@ impl Task for DirectTask<'_> {
                 let target = self.frozen.stats.normalize(self.frozen.latents(chunk));
                 Tensor::from_data(target.into_data(), device)
             });
+            let offsets = (self.run.model.offset_loss > 0.0).then(|| offset_batch(chunk, device));
             DirectShard {
                 points: point_batch(&clouds, self.run.model.point_features(), device),
                 tokens: Batch::new(&skeletons, config.vocab(), config.frequency_bands, device),
                 latents,
+                offsets,
             }
         })
         .collect()
@@ -581,7 +598,8 @@ impl Task for DirectTask<'_> {
     }
     fn loss_sum(&self, model: &DirectRigger, shard: &DirectShard) -> Tensor<1> {
         let target = shard.latents.clone().map(|t| (t, &self.frozen.stats, self.run.model.latent_loss));
-        model.loss_sum(shard.points.clone(), &shard.tokens, target)
+        let offsets = shard.offsets.clone().map(|o| (o, self.run.model.offset_loss));
+        model.loss_sum(shard.points.clone(), &shard.tokens, target, offsets)
     }
     fn validate(&self, model: &DirectRigger) -> Vec<ValidationScore> {
         self.frozen.validate(self.validation, |shapes| {

@@ -1,7 +1,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use armo_eval::Table;
 use armo_nn::{DecodeOptions, ORDERING, Pick, Search};
 use armo_pipeline::{EvalSource, GroundTruth, Poses, evaluate, skeleton_method, skinning_method};
@@ -60,6 +60,11 @@ pub struct Args {
     /// files model by model).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// With --method: also write a review sheet per model, pose and seed into this folder
+    /// (`ID.png`, front and side): the GT rig beside the prediction on the mesh the method saw,
+    /// with the joint counts, IoU, precision and recall.
+    #[arg(long)]
+    sheets: Option<PathBuf>,
     /// A trained ArAE run folder (config.json and model.safetensors, or checkpoint/): measure
     /// how well it reconstructs held-out skeletons.
     #[arg(long, conflicts_with_all = ["pred", "method", "skin_method", "skin"])]
@@ -125,6 +130,9 @@ pub fn run(args: Args) -> Result<()> {
         (Some(_), None, None) if args.poses > 0 => {
             bail!("--poses needs --method or --skin-method (predictions are of the rest pose)")
         }
+        (_, None, _) if args.sheets.is_some() => {
+            bail!("--sheets needs --method: it shows a method's predictions")
+        }
         _ => {}
     }
     let options = args.learned.options();
@@ -153,7 +161,14 @@ pub fn run(args: Args) -> Result<()> {
             (Some(dir), _) => EvalSource::Predictions(dir.clone()),
             (None, s) => EvalSource::Methods { skeleton: s.as_deref(), skinning: skinning.as_deref() },
         };
-        let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1));
+        let sheet = |row: &armo_eval::Row, gt: &armo_core::Model, predicted: &armo_core::Skeleton| {
+            let Some(dir) = &args.sheets else { return };
+            let id = if seeds.len() > 1 { armo_eval::seeded_id(&row.id, seed) } else { row.id.clone() };
+            if let Err(e) = write_sheet(dir, &id, row, gt, predicted) {
+                bar.suspend(|| eprintln!("{id}: no review sheet: {e:#}"));
+            }
+        };
+        let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1), Some(&sheet));
         if seeds.len() > 1 {
             bar.suspend(|| println!("seed {seed}: {}", overall_line(&seed_table)));
             for row in &mut seed_table.rows {
@@ -185,6 +200,41 @@ pub fn run(args: Args) -> Result<()> {
         let text = serde_json::to_string_pretty(&json)?;
         armo_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
     }
+    Ok(())
+}
+
+/// The review sheet of one prediction: `dir/ID.png`, the id's separators made underscores.
+fn write_sheet(
+    dir: &Path,
+    id: &str,
+    row: &armo_eval::Row,
+    gt: &armo_core::Model,
+    predicted: &armo_core::Skeleton,
+) -> Result<()> {
+    use armo_core::{Model, Rig, Skin};
+    let name: String =
+        id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+    let gt_joints = gt.skeleton().map_or(0, |s| s.len());
+    let pred = Model {
+        mesh: gt.mesh.clone(),
+        rig: Some(Rig::new(predicted.clone(), Skin::unweighted(gt.mesh.vertex_count()))),
+    };
+    let scores = row.skeleton.map_or_else(String::new, |m| {
+        format!(
+            ": IoU {:.0} P {:.0} R {:.0} J2J {:.1}",
+            100.0 * m.iou,
+            100.0 * m.precision,
+            100.0 * m.recall,
+            100.0 * m.cd_j2j
+        )
+    });
+    let captions =
+        [format!("{id}: GT, {gt_joints} joints"), format!("predicted, {} joints{scores}", predicted.len())];
+    let views = [armo_render::View::Front, armo_render::View::Side];
+    let pixmap = armo_render::contact_sheet(&[gt.clone(), pred], &captions, 2, &views, 256);
+    let png = pixmap.encode_png().context("PNG encoding failed")?;
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    armo_io::write_atomic(&dir.join(format!("{name}.png")), |w| w.write_all(&png))?;
     Ok(())
 }
 
