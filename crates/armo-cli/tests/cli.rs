@@ -707,6 +707,20 @@ fn eval_writes_a_review_sheet_per_model_and_pose() {
 }
 
 #[test]
+fn eval_refuses_the_options_of_an_arae_measure_without_arae() {
+    let dir = tempfile::tempdir().unwrap();
+    let gt = dir.path().join("gt");
+    let made = armo(&["synth", "--count", "1", "--seed", "5", "--out", gt.to_str().unwrap()]);
+    assert!(made.status.success(), "{}", text(&made.stderr));
+    for option in [["--beam", "4"], ["--generated", "5"], ["--pick", "likelihood"]] {
+        let out =
+            armo(&[&["eval", "--gt", gt.to_str().unwrap(), "--method", "geometric"][..], &option].concat());
+        assert!(!out.status.success(), "{option:?} was accepted");
+        assert!(text(&out.stderr).contains("need --arae"), "{option:?}: {}", text(&out.stderr));
+    }
+}
+
+#[test]
 fn eval_over_several_seeds_reports_each_and_their_mean() {
     let dir = tempfile::tempdir().unwrap();
     let gt = dir.path().join("gt");

@@ -69,9 +69,9 @@ pub struct Args {
     /// how well it reconstructs held-out skeletons.
     #[arg(long, conflicts_with_all = ["pred", "method", "skin_method", "skin"])]
     arae: Option<PathBuf>,
-    /// With --arae: generated held-out skeletons (seeds no training run draws).
-    #[arg(long, default_value_t = 256, requires = "arae")]
-    generated: usize,
+    /// With --arae: generated held-out skeletons (seeds no training run draws) [default: 256].
+    #[arg(long)]
+    generated: Option<usize>,
     /// Random poses of each GT model, besides its rest pose: with --method, the GT mesh is
     /// deformed by its own weights and the method runs on the posed mesh; with --arae, held-out
     /// real skeletons are posed. Joint rotations up to --pose-degrees (--arae: the run's
@@ -93,13 +93,13 @@ pub struct Args {
     /// geometric one) gives the same figures each time.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
     seeds: u64,
-    /// With --arae: beam search keeping this many sequences (1 = greedy).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64), requires = "arae")]
-    beam: u16,
-    /// With --beam: which finished sequence is the answer — the most likely, or the one whose
-    /// re-encoding is nearest the latent.
-    #[arg(long, value_enum, default_value_t = PickArg::Reencoding)]
-    pick: PickArg,
+    /// With --arae: beam search keeping this many sequences [default: 1, greedy].
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=64))]
+    beam: Option<u16>,
+    /// With --arae and --beam: which finished sequence is the answer — the most likely, or the
+    /// one whose re-encoding is nearest the latent [default: reencoding].
+    #[arg(long, value_enum)]
+    pick: Option<PickArg>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -111,6 +111,11 @@ enum PickArg {
 pub fn run(args: Args) -> Result<()> {
     if args.seeds > 1 && args.method.is_none() {
         bail!("--seeds needs --method: predictions, skinning on the GT skeleton and --arae have no seed");
+    }
+    // Checked here, not by clap's `requires`: clap drops a requirement on an argument that
+    // conflicts with one given (--arae with --method), and would ignore these silently.
+    if args.arae.is_none() && (args.generated.is_some() || args.beam.is_some() || args.pick.is_some()) {
+        bail!("--generated, --beam and --pick need --arae: they choose how an ArAE is measured");
     }
     if let Some(run) = &args.arae {
         return eval_arae(&args, run);
@@ -267,11 +272,14 @@ fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
     let real = held_out_real(&test, args.poses, run.data.pose_max_degrees, run.model.max_joints);
     let data = TrainingSet::new(run.data.clone(), run.model.quantizer(), ORDERING, Vec::new());
     let sets = [
-        ValidationSet { name: "generated".into(), skeletons: data.generated_validation(args.generated) },
+        ValidationSet {
+            name: "generated".into(),
+            skeletons: data.generated_validation(args.generated.unwrap_or(256)),
+        },
         ValidationSet { name: format!("real ({} test models)", test.len()), skeletons: real },
     ];
     let greedy = DecodeOptions::greedy(run.model.max_joints);
-    let (options, decoding) = match (args.beam, args.pick) {
+    let (options, decoding) = match (args.beam.unwrap_or(1), args.pick.unwrap_or(PickArg::Reencoding)) {
         (1, _) => (greedy, "greedy".to_string()),
         (width, pick) => {
             let (pick, name) = match pick {
