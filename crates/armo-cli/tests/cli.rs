@@ -718,6 +718,15 @@ fn eval_refuses_the_options_of_an_arae_measure_without_arae() {
         assert!(!out.status.success(), "{option:?} was accepted");
         assert!(text(&out.stderr).contains("need --arae"), "{option:?}: {}", text(&out.stderr));
     }
+    // --pick chooses among beams; sheets show a method's rigs, not an ArAE's reconstructions.
+    let out = armo(&["eval", "--arae", "no-such-run", "--pick", "likelihood"]);
+    assert!(text(&out.stderr).contains("--pick needs --beam 2 or more"), "{}", text(&out.stderr));
+    let out = armo(&["eval", "--arae", "no-such-run", "--sheets", "x"]);
+    assert!(
+        !out.status.success() && text(&out.stderr).contains("cannot be used with"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 #[test]

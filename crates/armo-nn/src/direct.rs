@@ -97,6 +97,12 @@ impl DirectRigger {
             .any(|part| path.starts_with(part))
     }
 
+    /// Whether the tensor at `path` belongs to a part only training uses (the offset head): a
+    /// rigger built without it loads a trained one's weights and leaves those out.
+    pub fn is_training_only(path: &str) -> bool {
+        path.starts_with("offsets.")
+    }
+
     /// The decoder's condition of point features `[B, N, F]`: the prefix latent `[B, M, C]`,
     /// with the shape tokens beside it when the decoder reads them (see [`ArAe::logits`]).
     pub fn condition(&self, points: Tensor<3>) -> Tensor<3> {
@@ -206,7 +212,8 @@ mod tests {
         let all = DirectConfig { offset_loss: 1.0, ..config(2, true, true) };
         for grown_config in [config(2, false, false), config(0, true, false), config(0, false, true), all] {
             let points = if grown_config.point_depth { all_points.clone() } else { base_points.clone() };
-            let load = |model| crate::load_grown_module(model, &path, DirectRigger::is_growable).unwrap();
+            let load =
+                |model| crate::load_grown_module(model, &path, DirectRigger::is_growable, |_| false).unwrap();
             let (grown, mut grown_paths) = load(rigger(&grown_config, &device).with_silent_growth());
             let (loud, _) = load(rigger(&grown_config, &device));
             // The grown parts are named as the optimizer names parameters (it may scale their rate).
@@ -227,6 +234,30 @@ mod tests {
                 "{grown_config:?}: parts not silenced change the output"
             );
         }
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn a_rigger_without_the_offset_head_loads_one_trained_with_it_and_computes_the_same() {
+        let device = Device::flex();
+        device.seed(4);
+        let plain = config(1, true, false);
+        let trained = rigger(&DirectConfig { offset_loss: 1.0, ..plain.clone() }, &device);
+        let path = std::env::temp_dir().join(format!("armo-offsets-{}.safetensors", std::process::id()));
+        std::fs::write(&path, crate::weights_bytes(&trained).unwrap()).unwrap();
+        let width = plain.point_features().width();
+        let points = Tensor::<3>::random([2, 16, width], Distribution::Normal(0.0, 1.0), &device);
+        // Loaded exactly, the head's tensors have no place; as training-only parts they are left out.
+        assert!(crate::load_module(rigger(&plain, &device), &path).is_err());
+        let (loaded, grown) = crate::load_grown_module(
+            rigger(&plain, &device),
+            &path,
+            DirectRigger::is_growable,
+            DirectRigger::is_training_only,
+        )
+        .unwrap();
+        assert!(grown.is_empty());
+        assert_eq!(logits(&trained, points.clone()), logits(&loaded, points));
         std::fs::remove_file(&path).unwrap();
     }
 

@@ -32,7 +32,10 @@ pub use direct::DirectRigger;
 pub use optim::{AdamW, AdamWSettings};
 pub use points::PointCloud;
 pub use rigger::{CANDIDATE_TEMPERATURE, ModelFiles, NetworkTiming, RigOptions, Rigger};
-pub use weights::{load_grown_module, load_module, load_module_bytes, load_weights, weights_bytes};
+pub use weights::{
+    load_grown_module, load_module, load_module_bytes, load_module_bytes_dropping, load_weights,
+    weights_bytes,
+};
 
 /// The token order every ArAE in armo is trained on.
 pub const ORDERING: armo_tokens::Ordering = armo_tokens::Ordering::DepthFirst;

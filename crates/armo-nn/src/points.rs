@@ -139,14 +139,18 @@ impl PointCloud {
     }
 }
 
-/// For each of `points`, the offset to the nearest point of `skeleton`'s bones (to its joint
-/// where it has no bone): RigNet's displacement target. Empty for an empty skeleton.
+/// For each of `points`, the offset to the nearest point of `skeleton`'s bones, a joint on no
+/// bone counting as a bone of its own: RigNet's displacement target. Empty for an empty skeleton.
 pub fn bone_offsets(points: &[Vec3], skeleton: &armo_core::Skeleton) -> Vec<Vec3> {
-    let mut segments: Vec<(Vec3, Vec3)> =
-        skeleton.bones().map(|(p, c)| (skeleton.positions[p], skeleton.positions[c])).collect();
-    if segments.is_empty() {
-        segments.extend(skeleton.positions.first().map(|&j| (j, j)));
-    }
+    let mut on_bone = vec![false; skeleton.len()];
+    let mut segments: Vec<(Vec3, Vec3)> = skeleton
+        .bones()
+        .map(|(p, c)| {
+            (on_bone[p], on_bone[c]) = (true, true);
+            (skeleton.positions[p], skeleton.positions[c])
+        })
+        .collect();
+    segments.extend(skeleton.positions.iter().zip(&on_bone).filter(|(_, on)| !**on).map(|(&j, _)| (j, j)));
     let Some(nearest) = armo_geom::segment::PointColumns::new(points).nearest_segments(&segments) else {
         return Vec::new();
     };
@@ -300,9 +304,13 @@ mod tests {
         for (offset, want) in bone_offsets(&points, &skeleton).iter().zip(expected) {
             assert!(offset.distance(want) < 1e-6, "{offset} against {want}");
         }
-        let lone =
-            armo_core::Skeleton { names: vec!["a".into()], positions: vec![Vec3::Y], parents: vec![None] };
-        assert_eq!(bone_offsets(&[Vec3::ZERO], &lone), vec![Vec3::Y], "a lone joint is its own bone");
+        // A joint on no bone, beside a bone far away.
+        let lone = armo_core::Skeleton {
+            names: vec!["a".into(), "b".into(), "c".into()],
+            positions: vec![Vec3::Y, Vec3::new(5.0, 0.0, 0.0), Vec3::new(6.0, 0.0, 0.0)],
+            parents: vec![None, None, Some(1)],
+        };
+        assert_eq!(bone_offsets(&[Vec3::ZERO], &lone), vec![Vec3::Y], "a joint on no bone is its own bone");
         let empty = armo_core::Skeleton { names: vec![], positions: vec![], parents: vec![] };
         assert!(bone_offsets(&points, &empty).is_empty());
     }

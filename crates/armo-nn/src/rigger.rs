@@ -18,7 +18,7 @@ use crate::decode::{DecodeOptions, Sampling, decode, decode_rows};
 use crate::diffusion::{Denoiser, LatentStats, SamplerOptions, Schedule, sample};
 use crate::direct::DirectRigger;
 use crate::points::{PointCloud, PointFeatures, point_batch};
-use crate::weights::load_module_bytes;
+use crate::weights::{load_module_bytes, load_module_bytes_dropping};
 use crate::{ArAe, NetworkError};
 
 /// The files of a model, read into memory.
@@ -143,8 +143,15 @@ impl Rigger {
             }
             ModelConfig::Direct(config) => {
                 config.validate().map_err(|e| fail(CONFIG, e))?;
-                let direct = DirectRigger::new(&config, &arae_config, arae, &device);
-                let direct = load_module_bytes(direct, files.weights, &weights_name)?;
+                // Without the training-only head, whose weights a trained model may carry.
+                let inference = DirectConfig { offset_loss: 0.0, ..config.clone() };
+                let direct = DirectRigger::new(&inference, &arae_config, arae, &device);
+                let direct = load_module_bytes_dropping(
+                    direct,
+                    files.weights,
+                    &weights_name,
+                    DirectRigger::is_training_only,
+                )?;
                 (Network::Direct(Box::new(direct)), config.points, config.point_features())
             }
         };

@@ -23,7 +23,7 @@ pub fn load_weights(config: &ArAeConfig, path: &Path, device: &Device) -> Result
 
 /// `model` with the weights of the safetensors file at `path`, which must fit it exactly.
 pub fn load_module<M: Module + ModuleSnapshot>(model: M, path: &Path) -> Result<M, NetworkError> {
-    load_grown_module(model, path, |_| false).map(|(model, _)| model)
+    load_grown_module(model, path, |_| false, |_| false).map(|(model, _)| model)
 }
 
 /// As [`load_module`], from the file's bytes; `name` says where they came from in errors.
@@ -32,19 +32,33 @@ pub fn load_module_bytes<M: Module + ModuleSnapshot>(
     bytes: Vec<u8>,
     name: &str,
 ) -> Result<M, NetworkError> {
-    load_module_lacking(model, bytes, name, |_| false).map(|(model, _)| model)
+    load_module_bytes_dropping(model, bytes, name, |_| false)
+}
+
+/// As [`load_module_bytes`], except that the file's tensors whose paths `may_drop` accepts may
+/// have no place in `model` and are left out: the training-only parts of a trained network.
+pub fn load_module_bytes_dropping<M: Module + ModuleSnapshot>(
+    model: M,
+    bytes: Vec<u8>,
+    name: &str,
+    may_drop: impl Fn(&str) -> bool,
+) -> Result<M, NetworkError> {
+    load_module_lacking(model, bytes, name, |_| false, may_drop).map(|(model, _)| model)
 }
 
 /// As [`load_module`], except that the tensors whose paths `may_lack` accepts may be absent from
-/// the file and keep the values `model` has: a network grown from a trained, smaller one. Returns
-/// it with the paths of the tensors the file lacked (the grown parts).
+/// the file and keep the values `model` has (a network grown from a trained, smaller one), and
+/// the file's tensors whose paths `may_drop` accepts may have no place in `model` (training-only
+/// parts it does not carry on). Returns it with the paths of the tensors the file lacked (the
+/// grown parts).
 pub fn load_grown_module<M: Module + ModuleSnapshot>(
     model: M,
     path: &Path,
     may_lack: impl Fn(&str) -> bool,
+    may_drop: impl Fn(&str) -> bool,
 ) -> Result<(M, Vec<String>), NetworkError> {
     let bytes = std::fs::read(path).map_err(|e| NetworkError::io(path, e))?;
-    load_module_lacking(model, bytes, &path.display().to_string(), may_lack)
+    load_module_lacking(model, bytes, &path.display().to_string(), may_lack, may_drop)
 }
 
 fn load_module_lacking<M: Module + ModuleSnapshot>(
@@ -52,15 +66,16 @@ fn load_module_lacking<M: Module + ModuleSnapshot>(
     bytes: Vec<u8>,
     name: &str,
     may_lack: impl Fn(&str) -> bool,
+    may_drop: impl Fn(&str) -> bool,
 ) -> Result<(M, Vec<String>), NetworkError> {
     let mut store = SafetensorsStore::from_bytes(Some(bytes)).allow_partial(true);
     let result = model.load_from(&mut store).map_err(|e| NetworkError::Weights(format!("{name}: {e}")))?;
     let missing = result.missing.iter().filter(|(path, _)| !may_lack(path)).count();
     // A tensor the model has no place for means the file holds another network.
-    if !result.errors.is_empty() || missing > 0 || !result.unused.is_empty() {
+    let unused = result.unused.iter().filter(|path| !may_drop(path)).count();
+    if !result.errors.is_empty() || missing > 0 || unused > 0 {
         return Err(NetworkError::Weights(format!(
-            "{name}: does not fit this model ({missing} missing, {} unused, {} errors)",
-            result.unused.len(),
+            "{name}: does not fit this model ({missing} missing, {unused} unused, {} errors)",
             result.errors.len()
         )));
     }

@@ -14,7 +14,7 @@ use armo_core::{Mesh, Model, Rig, Skeleton, Skin};
 use armo_skeleton::SkeletonMethod;
 use armo_skin::SkinningMethod;
 
-pub use evaluate::{EvalSource, GroundTruth, Poses, evaluate};
+pub use evaluate::{EvalSource, GroundTruth, OnPrediction, Poses, evaluate};
 pub use methods::{
     SkeletonOptions, SkinningOptions, learned_method, skeleton_method, skeleton_methods, skinning_method,
     skinning_methods,

@@ -334,11 +334,11 @@ impl FrozenArAe {
     }
 }
 
-/// The bone offsets `[B, K, 3]` of `examples`, K the fewest any has (all have as many points).
+/// The bone offsets `[B, K, 3]` of `examples`, which have K each (their clouds are one size).
 fn offset_batch(examples: &[RigExample], device: &Device) -> Tensor<3> {
-    let k = examples.iter().map(|e| e.offsets.len()).min().unwrap_or(0);
-    let data: Vec<f32> =
-        examples.iter().flat_map(|e| e.offsets[..k].iter().flat_map(|o| o.to_array())).collect();
+    let k = examples.first().map_or(0, |e| e.offsets.len());
+    assert!(examples.iter().all(|e| e.offsets.len() == k), "the examples of a batch have as many offsets");
+    let data: Vec<f32> = examples.iter().flat_map(|e| e.offsets.iter().flat_map(|o| o.to_array())).collect();
     Tensor::from_data(TensorData::new(data, [examples.len(), k, 3]), device)
 }
 
@@ -563,7 +563,13 @@ impl Task for DirectTask<'_> {
         let arae = ArAe::new(&self.frozen.config, device);
         let model =
             DirectRigger::new(&self.run.model, &self.frozen.config, arae, device).with_silent_growth();
-        Ok(armo_nn::load_grown_module(model, weights, DirectRigger::is_growable)?)
+        // A run without the offset head may start from one trained with it.
+        Ok(armo_nn::load_grown_module(
+            model,
+            weights,
+            DirectRigger::is_growable,
+            DirectRigger::is_training_only,
+        )?)
     }
     fn prepare(&self, dir: &RunDir) -> Result<(), TrainError> {
         self.frozen.prepare(dir)

@@ -61,13 +61,14 @@ pub struct Args {
     #[arg(long)]
     json: Option<PathBuf>,
     /// With --method: also write a review sheet per model, pose and seed into this folder
-    /// (`ID.png`, front and side): the GT rig beside the prediction on the mesh the method saw,
-    /// with the joint counts, IoU, precision and recall.
+    /// (`ID.png`, the row's id as the JSON names it, each character but letters, digits, `-`
+    /// and `.` made `_`): the GT rig beside the prediction on the mesh the method saw, front and
+    /// side, with the joint counts, IoU, precision, recall and CD-J2J.
     #[arg(long)]
     sheets: Option<PathBuf>,
     /// A trained ArAE run folder (config.json and model.safetensors, or checkpoint/): measure
     /// how well it reconstructs held-out skeletons.
-    #[arg(long, conflicts_with_all = ["pred", "method", "skin_method", "skin"])]
+    #[arg(long, conflicts_with_all = ["pred", "method", "skin_method", "skin", "sheets"])]
     arae: Option<PathBuf>,
     /// With --arae: generated held-out skeletons (seeds no training run draws) [default: 256].
     #[arg(long)]
@@ -102,6 +103,9 @@ pub struct Args {
     pick: Option<PickArg>,
 }
 
+/// `--arae`'s generated held-out skeletons unless `--generated` says.
+const GENERATED_SKELETONS: usize = 256;
+
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum PickArg {
     Likelihood,
@@ -113,9 +117,12 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--seeds needs --method: predictions, skinning on the GT skeleton and --arae have no seed");
     }
     // Checked here, not by clap's `requires`: clap drops a requirement on an argument that
-    // conflicts with one given (--arae with --method), and would ignore these silently.
+    // conflicts with one given (--arae with --method), so these would be ignored silently.
     if args.arae.is_none() && (args.generated.is_some() || args.beam.is_some() || args.pick.is_some()) {
         bail!("--generated, --beam and --pick need --arae: they choose how an ArAE is measured");
+    }
+    if args.pick.is_some() && args.beam.unwrap_or(1) == 1 {
+        bail!("--pick needs --beam 2 or more: it chooses among the beams' finished sequences");
     }
     if let Some(run) = &args.arae {
         return eval_arae(&args, run);
@@ -139,6 +146,10 @@ pub fn run(args: Args) -> Result<()> {
             bail!("--sheets needs --method: it shows a method's predictions")
         }
         _ => {}
+    }
+    if let Some(dir) = &args.sheets {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the sheets folder", dir.display()))?;
     }
     let options = args.learned.options();
     let first = options.seed;
@@ -173,7 +184,8 @@ pub fn run(args: Args) -> Result<()> {
                 bar.suspend(|| eprintln!("{id}: no review sheet: {e:#}"));
             }
         };
-        let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1), Some(&sheet));
+        let on_prediction: Option<armo_pipeline::OnPrediction> = args.sheets.is_some().then_some(&sheet);
+        let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1), on_prediction);
         if seeds.len() > 1 {
             bar.suspend(|| println!("seed {seed}: {}", overall_line(&seed_table)));
             for row in &mut seed_table.rows {
@@ -208,7 +220,7 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// The review sheet of one prediction: `dir/ID.png`, the id's separators made underscores.
+/// The review sheet of one prediction: `dir/ID.png` (see `--sheets` for the name).
 fn write_sheet(
     dir: &Path,
     id: &str,
@@ -218,7 +230,7 @@ fn write_sheet(
 ) -> Result<()> {
     use armo_core::{Model, Rig, Skin};
     let name: String =
-        id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect();
+        id.chars().map(|c| if c.is_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect();
     let gt_joints = gt.skeleton().map_or(0, |s| s.len());
     let pred = Model {
         mesh: gt.mesh.clone(),
@@ -238,7 +250,6 @@ fn write_sheet(
     let views = [armo_render::View::Front, armo_render::View::Side];
     let pixmap = armo_render::contact_sheet(&[gt.clone(), pred], &captions, 2, &views, 256);
     let png = pixmap.encode_png().context("PNG encoding failed")?;
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     armo_io::write_atomic(&dir.join(format!("{name}.png")), |w| w.write_all(&png))?;
     Ok(())
 }
@@ -274,7 +285,7 @@ fn eval_arae(args: &Args, run_dir: &Path) -> Result<()> {
     let sets = [
         ValidationSet {
             name: "generated".into(),
-            skeletons: data.generated_validation(args.generated.unwrap_or(256)),
+            skeletons: data.generated_validation(args.generated.unwrap_or(GENERATED_SKELETONS)),
         },
         ValidationSet { name: format!("real ({} test models)", test.len()), skeletons: real },
     ];
