@@ -110,6 +110,13 @@ impl Skeleton {
         self.parents.iter().enumerate().filter_map(|(c, p)| p.map(|p| (p, c)))
     }
 
+    /// Each joint's segment in joint order, from its parent to it; a root's is its own point. So
+    /// every joint lies on some segment, a root with no children too: what "the nearest bone"
+    /// of a point means to measures that must not skip a lone joint.
+    pub fn segments(&self) -> impl Iterator<Item = (Vec3, Vec3)> + '_ {
+        self.parents.iter().enumerate().map(|(j, p)| (self.positions[p.unwrap_or(j)], self.positions[j]))
+    }
+
     /// Joint indices ordered so every parent precedes its children (depth-first from each root in
     /// index order). Requires a valid skeleton.
     pub fn topological_order(&self) -> Vec<usize> {

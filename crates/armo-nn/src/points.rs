@@ -139,18 +139,11 @@ impl PointCloud {
     }
 }
 
-/// For each of `points`, the offset to the nearest point of `skeleton`'s bones, a joint on no
-/// bone counting as a bone of its own: RigNet's displacement target. Empty for an empty skeleton.
+/// For each of `points`, the offset to the nearest point of `skeleton`'s
+/// [segments](armo_core::Skeleton::segments) (so a joint on no bone counts as a bone of its own):
+/// RigNet's displacement target. Empty for an empty skeleton.
 pub fn bone_offsets(points: &[Vec3], skeleton: &armo_core::Skeleton) -> Vec<Vec3> {
-    let mut on_bone = vec![false; skeleton.len()];
-    let mut segments: Vec<(Vec3, Vec3)> = skeleton
-        .bones()
-        .map(|(p, c)| {
-            (on_bone[p], on_bone[c]) = (true, true);
-            (skeleton.positions[p], skeleton.positions[c])
-        })
-        .collect();
-    segments.extend(skeleton.positions.iter().zip(&on_bone).filter(|(_, on)| !**on).map(|(&j, _)| (j, j)));
+    let segments: Vec<(Vec3, Vec3)> = skeleton.segments().collect();
     let Some(nearest) = armo_geom::segment::PointColumns::new(points).nearest_segments(&segments) else {
         return Vec::new();
     };

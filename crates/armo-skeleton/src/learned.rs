@@ -560,8 +560,7 @@ pub fn fit_score(skeleton: &Skeleton, surface: &ScoredSurface) -> f32 {
     let cloud = surface.cloud;
     let n = cloud.len().max(1) as f32;
     let mut nearest_bone = vec![f32::INFINITY; cloud.len()];
-    for (j, p) in skeleton.parents.iter().enumerate() {
-        let (a, b) = (skeleton.positions[p.unwrap_or(j)], skeleton.positions[j]);
+    for (a, b) in skeleton.segments() {
         surface.columns.lower_to_segment(a, b, &mut nearest_bone);
     }
     let coverage = nearest_bone.iter().sum::<f32>() / n;

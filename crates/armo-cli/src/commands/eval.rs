@@ -177,14 +177,16 @@ pub fn run(args: Args) -> Result<()> {
             (Some(dir), _) => EvalSource::Predictions(dir.clone()),
             (None, s) => EvalSource::Methods { skeleton: s.as_deref(), skinning: skinning.as_deref() },
         };
-        let sheet = |row: &armo_eval::Row, gt: &armo_core::Model, predicted: &armo_core::Skeleton| {
-            let Some(dir) = &args.sheets else { return };
-            let id = if seeds.len() > 1 { armo_eval::seeded_id(&row.id, seed) } else { row.id.clone() };
-            if let Err(e) = write_sheet(dir, &id, row, gt, predicted) {
-                bar.suspend(|| eprintln!("{id}: no review sheet: {e:#}"));
+        let sheet = args.sheets.as_deref().map(|dir| {
+            let (bar, several_seeds) = (&bar, seeds.len() > 1);
+            move |row: &armo_eval::Row, gt: &armo_core::Model, predicted: &armo_core::Skeleton| {
+                let id = if several_seeds { armo_eval::seeded_id(&row.id, seed) } else { row.id.clone() };
+                if let Err(e) = write_sheet(dir, &id, row, gt, predicted) {
+                    bar.suspend(|| eprintln!("{id}: no review sheet: {e:#}"));
+                }
             }
-        };
-        let on_prediction: Option<armo_pipeline::OnPrediction> = args.sheets.is_some().then_some(&sheet);
+        });
+        let on_prediction = sheet.as_ref().map(|s| s as armo_pipeline::OnPrediction);
         let mut seed_table = evaluate(&gt, &source, poses, args.skin, &|| bar.inc(1), on_prediction);
         if seeds.len() > 1 {
             bar.suspend(|| println!("seed {seed}: {}", overall_line(&seed_table)));
