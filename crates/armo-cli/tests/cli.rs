@@ -371,6 +371,22 @@ fn rig_a_file_into_a_glb_that_reads_back() {
 }
 
 #[test]
+fn rig_refuses_a_geometric_candidate_bias_out_of_range_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("dino_rigged.glb");
+    let mesh = example("dino.obj");
+    let (mesh, out) = (mesh.to_str().unwrap(), out_path.to_str().unwrap());
+    let refused = armo(&["rig", mesh, "-o", out, "--geometric-candidate=-2"]);
+    assert!(!refused.status.success());
+    assert!(
+        text(&refused.stderr).contains("--geometric-candidate must be between -1 and 1"),
+        "{}",
+        text(&refused.stderr)
+    );
+    assert!(!out_path.exists());
+}
+
+#[test]
 fn a_folder_batch_never_writes_one_output_twice_or_over_an_input() {
     let dir = tempfile::tempdir().unwrap();
     let folder = dir.path().join("assets");

@@ -42,6 +42,9 @@ pub struct SkeletonOptions {
     pub refine: f32,
     /// Largest turn (degrees) of the bones fitted to the mesh's pose (0: off; `Learned::pose_fit`).
     pub pose_fit: f32,
+    /// What the geometric baseline's skeleton among the candidates adds to its pick score (none:
+    /// not a candidate; `Learned::geometric_bias`).
+    pub geometric_bias: Option<f32>,
     /// Sampling temperature of the candidates after the first (direct models).
     pub temperature: f32,
     /// DDIM steps.
@@ -67,6 +70,7 @@ impl Default for SkeletonOptions {
             consensus: armo_skeleton::learned::DEFAULT_CONSENSUS,
             refine: armo_skeleton::learned::DEFAULT_REFINE_RADIUS,
             pose_fit: armo_skeleton::learned::DEFAULT_POSE_FIT,
+            geometric_bias: None,
             temperature: armo_nn::CANDIDATE_TEMPERATURE,
             steps: sampler.steps,
             guidance: sampler.guidance,
@@ -108,6 +112,9 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     if !(0.0..=45.0).contains(&options.pose_fit) {
         bail!("--pose-fit must be between 0 and 45 (degrees)");
     }
+    if options.geometric_bias.is_some_and(|b| !(-1.0..=1.0).contains(&b)) {
+        bail!("--geometric-candidate must be between -1 and 1");
+    }
     if !(options.temperature > 0.0 && options.temperature <= 2.0) {
         bail!("--temperature must be above 0 and at most 2");
     }
@@ -137,6 +144,7 @@ pub fn learned_method(options: &SkeletonOptions) -> Result<Learned> {
     method.consensus = options.consensus;
     method.refine_radius = options.refine;
     method.pose_fit = options.pose_fit;
+    method.geometric_bias = options.geometric_bias;
     method.options.temperature = options.temperature;
     method.options.sampler =
         armo_nn::SamplerOptions { steps: options.steps, guidance: options.guidance, seed: options.seed };

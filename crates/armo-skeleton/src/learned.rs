@@ -5,6 +5,9 @@
 //! no ground truth, plus a small cost per joint, is kept ([`fit_score`], [`DEFAULT_JOINT_COST`]);
 //! the candidates come from several samplings of the surface ([`Learned::clouds`]), and each
 //! joint of the one kept is averaged with the others' matching joints ([`DEFAULT_REFINE_RADIUS`]).
+//! On request the geometric baseline's skeleton stands among the candidates too
+//! ([`Learned::geometric_bias`]): it is kept where it fits the mesh better than what the
+//! network's samples agree on.
 //! With several orientations ([`Learned::orientations`]) the mesh is also read tilted, and the view whose
 //! candidates score best is the one decoded in full: the network reads a shape best in the
 //! orientation it learned. Model folders are read here, with armo-io's reader.
@@ -51,6 +54,20 @@ pub const DEFAULT_CONSENSUS: f32 = 4.0;
 /// CD-J2J): off 55.57 / 4.40 and 55.90 / 4.47, 0.05 56.43 / 4.26, 0.1 57.31 / 4.16 and 57.66 / 4.24,
 /// 0.2 57.33 / 4.14 and 57.78 / 4.21, 0.3 57.16 / 4.14 (docs/RESULTS.md, session 20).
 pub const DEFAULT_REFINE_RADIUS: f32 = 0.2;
+
+/// Added to the pick score of the geometric baseline's skeleton when it stands among the
+/// candidates (`armo rig --geometric-candidate`, [`Learned::geometric_bias`]; negative: kept
+/// more often). It is measured against the network's samples for the consensus term but does
+/// not vote in theirs, and it is kept as the baseline placed it (not refined): where the network
+/// misreads a shape, posed ones most, its samples disagree and the baseline's skeleton, which
+/// follows the mesh's own medial axis, can fit better. Chosen on the 256 generated tuning
+/// models at rest and in one pose (seed 0): without it, 0, -0.1 and -0.2 gave IoU 47.73, 48.13,
+/// 48.51 and 47.25, recall 57.73, 58.56, 59.65 and 60.09, CD-J2J 5.51, 5.47, 5.42 and 5.60; -0.1
+/// against none is clearly better in IoU, recall and every distance, most in the posed rows.
+/// It is not the default: on 512 held-out generated models at rest it is level, and on the
+/// real test split it lowers IoU and precision (not clearly) while raising posed recall
+/// (docs/RESULTS.md, session 33).
+pub const DEFAULT_GEOMETRIC_BIAS: f32 = -0.1;
 
 /// Largest turn (degrees) of [`fit_pose`] by default, applied to the kept skeleton in the
 /// mesh's model space before it is pulled inside. Chosen on the 256 generated tuning models at
@@ -122,6 +139,9 @@ pub struct Learned {
     /// pose ([`fit_pose`], [`DEFAULT_POSE_FIT`]; 0: off), and a second, finer fit after the
     /// joints are pulled inside ([`REFIT_SHARE`]).
     pub pose_fit: f32,
+    /// What the geometric baseline's skeleton, one more candidate, adds to its pick score
+    /// ([`DEFAULT_GEOMETRIC_BIAS`]); none (the default): only the network's candidates.
+    pub geometric_bias: Option<f32>,
 }
 
 impl Learned {
@@ -143,6 +163,7 @@ impl Learned {
             orientations: DEFAULT_ORIENTATIONS,
             clouds: DEFAULT_CLOUDS,
             pose_fit: DEFAULT_POSE_FIT,
+            geometric_bias: None,
         }
     }
 
@@ -277,7 +298,22 @@ impl Learned {
             .filter(|s| !s.is_empty() && s.validate().is_ok())
             .map(without_zero_length_bones)
             .collect();
-        let disagreement = disagreement(&candidates, self.consensus);
+        // The network's candidates vote on what they agree on; the baseline's, one more
+        // candidate after them, is measured against them but does not vote.
+        let mut candidates = candidates;
+        let voters = candidates.len();
+        let mut bias = vec![0.0; voters];
+        if let Some(b) = self.geometric_bias
+            && voters > 0
+        {
+            let start = Instant::now();
+            if let Some(g) = self.geometric_candidate(&view.mesh) {
+                candidates.push(g);
+                bias.push(b);
+            }
+            timing.geometric += start.elapsed();
+        }
+        let disagreement = disagreement(&candidates, voters, self.consensus);
         // Scored on all the clouds together: a denser reading of the surface, on which no
         // cloud's candidates are favoured by their own sample's accidents.
         let merged = PointCloud::merged(&clouds);
@@ -287,15 +323,37 @@ impl Learned {
         let scores: Vec<f32> = candidates
             .iter()
             .zip(disagreement)
-            .map(|(s, d)| {
-                fit_score(s, &surface) / scale + self.joint_cost * s.len() as f32 + self.consensus * d / scale
+            .zip(bias)
+            .map(|((s, d), b)| {
+                fit_score(s, &surface) / scale
+                    + self.joint_cost * s.len() as f32
+                    + self.consensus * d / scale
+                    + b
             })
             .collect();
-        let best = (0..candidates.len())
-            .min_by(|&a, &b| scores[a].total_cmp(&scores[b]))
-            .map(|i| (scores[i], refined(&candidates, i, refine_radius * scale)));
+        let best = (0..candidates.len()).min_by(|&a, &b| scores[a].total_cmp(&scores[b])).map(|i| {
+            // The baseline's skeleton is kept as it placed it; a sample's joints are averaged
+            // with the other samples'.
+            let kept = if i < voters {
+                refined(&candidates[..voters], i, refine_radius * scale)
+            } else {
+                candidates[i].clone()
+            };
+            (scores[i], kept)
+        });
         timing.pick += picking.elapsed();
         Ok(best)
+    }
+
+    /// The geometric baseline's skeleton of `mesh` (model space) as a candidate: none where it
+    /// finds no volume or its joint count is outside the decoding's bounds (`--min-joints`,
+    /// `--max-joints`), which hold for every candidate.
+    fn geometric_candidate(&self, mesh: &Mesh) -> Option<Skeleton> {
+        let bounds = self.options.decode.min_joints..=self.options.decode.max_joints;
+        let defaults = crate::Geometric::default();
+        let baseline = crate::Geometric { max_joints: defaults.max_joints.min(*bounds.end()), ..defaults };
+        let skeleton = without_zero_length_bones(baseline.skeleton(mesh).ok()?);
+        (bounds.contains(&skeleton.len()) && skeleton.validate().is_ok()).then_some(skeleton)
     }
 }
 
@@ -403,6 +461,8 @@ pub struct LearnedTiming {
     /// Surface sampling (of every view read).
     pub points: Duration,
     pub network: NetworkTiming,
+    /// The geometric baseline's skeleton, one more candidate (of every view read).
+    pub geometric: Duration,
     /// Everything after the network: the candidates detokenised, scored and picked (of every view
     /// read), and the pick put back in the mesh, its pose fitted and pulled inside it.
     pub pick: Duration,
@@ -445,22 +505,25 @@ fn refined(candidates: &[Skeleton], pick: usize, radius: f32) -> Skeleton {
     without_zero_length_bones(best)
 }
 
-/// Each candidate's mean CD-J2J (model space) to the other candidates; all 0 when `weight` is 0
-/// or there is no other candidate (nothing to compute).
-fn disagreement(candidates: &[Skeleton], weight: f32) -> Vec<f32> {
+/// Each candidate's mean CD-J2J (model space) to the first `voters` candidates other than
+/// itself; all 0 when `weight` is 0 or fewer than two vote (nothing to compute).
+fn disagreement(candidates: &[Skeleton], voters: usize, weight: f32) -> Vec<f32> {
     let n = candidates.len();
-    if weight == 0.0 || n < 2 {
+    if weight == 0.0 || voters < 2 {
         return vec![0.0; n];
     }
     let mut sum = vec![0.0f32; n];
     for i in 0..n {
-        for j in i + 1..n {
+        for j in 0..voters.min(i) {
             let d = armo_eval::joint_chamfer(&candidates[i], &candidates[j], &Normalization::IDENTITY) as f32;
             sum[i] += d;
-            sum[j] += d;
+            if i < voters {
+                sum[j] += d;
+            }
         }
     }
-    sum.iter().map(|s| s / (n - 1) as f32).collect()
+    // A voter is measured against the other voters, the others against every voter.
+    (0..n).map(|i| sum[i] / (voters - usize::from(i < voters)) as f32).collect()
 }
 
 /// A valid `skeleton` with each joint that sits on its parent (clamped into the mesh's box onto
@@ -801,11 +864,42 @@ mod tests {
     #[test]
     fn the_candidate_between_the_others_disagrees_least() {
         let candidates = [chain(-0.2), chain(0.0), chain(0.25)];
-        let d = disagreement(&candidates, 1.0);
+        let d = disagreement(&candidates, 3, 1.0);
         assert!(d[1] < d[0] && d[1] < d[2], "{d:?}");
         // Off, or with nothing to compare with, it costs nothing.
-        assert_eq!(disagreement(&candidates, 0.0), vec![0.0; 3]);
-        assert_eq!(disagreement(&candidates[..1], 1.0), vec![0.0]);
+        assert_eq!(disagreement(&candidates, 3, 0.0), vec![0.0; 3]);
+        assert_eq!(disagreement(&candidates[..1], 1, 1.0), vec![0.0]);
+    }
+
+    /// The geometric baseline's candidate, after the network's, is measured against them but
+    /// does not vote: their disagreements are what they are without it.
+    #[test]
+    fn a_candidate_that_does_not_vote_is_measured_against_the_voters_only() {
+        let candidates = [chain(-0.2), chain(0.0), chain(0.25), chain(1.0)];
+        let d = disagreement(&candidates, 3, 1.0);
+        assert_eq!(d[..3], disagreement(&candidates[..3], 3, 1.0)[..]);
+        // Each chain's joints sit `offset` apart from the other's, so CD-J2J is the offset gap.
+        let gap =
+            |a: f32, b: f32| armo_eval::joint_chamfer(&chain(a), &chain(b), &Normalization::IDENTITY) as f32;
+        let expected = (gap(1.0, -0.2) + gap(1.0, 0.0) + gap(1.0, 0.25)) / 3.0;
+        assert!((d[3] - expected).abs() < 1e-6, "{} against {expected}", d[3]);
+        assert!(d[3] > d[0], "the far one disagrees most");
+    }
+
+    /// The baseline's skeleton is a candidate only within the decoding's joint bounds, which
+    /// every candidate keeps; its cap is the baseline's own unless the bounds are lower.
+    #[test]
+    fn the_geometric_candidate_keeps_the_joint_bounds() {
+        let mut learned = Learned::shipped().unwrap();
+        let mesh = lopsided();
+        let own = crate::Geometric::default().skeleton(&mesh).unwrap();
+        let candidate = learned.geometric_candidate(&mesh).expect("the tubes have a volume");
+        assert_eq!(candidate.positions, own.positions, "within the bounds it is the baseline's skeleton");
+        learned.options.decode.min_joints = own.len() + 1;
+        assert!(learned.geometric_candidate(&mesh).is_none(), "too few joints");
+        learned.options.decode.min_joints = 1;
+        learned.options.decode.max_joints = 2;
+        assert!(learned.geometric_candidate(&mesh).is_none_or(|s| s.len() <= 2));
     }
 
     #[test]

@@ -170,8 +170,17 @@ fn rig(
     let skinning = skinning_method(armo_pipeline::skinning_methods()[0], &Default::default())?;
     let (mesh, _) = star_creature(triangles, 30, 6);
     let out = std::env::temp_dir().join(format!("armo-bench-{}.glb", std::process::id()));
-    let stages =
-        ["points", "shape encoder", "diffusion", "decoding", "pick", "skinning", "write GLB", "total"];
+    let stages = [
+        "points",
+        "shape encoder",
+        "diffusion",
+        "decoding",
+        "geometric",
+        "pick",
+        "skinning",
+        "write GLB",
+        "total",
+    ];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); stages.len()];
     let mut joints = 0;
     for run in 0..repeat.max(1) + 1 {
@@ -189,6 +198,7 @@ fn rig(
             t.network.shape,
             t.network.diffusion,
             t.network.decoding,
+            t.geometric,
             t.pick,
             skin_time,
             written.elapsed(),

@@ -145,6 +145,13 @@ pub struct LearnedArgs {
     /// lays the bones back along the axis. Bone lengths and the tree are kept.
     #[arg(long, default_value_t = armo_skeleton::learned::DEFAULT_POSE_FIT)]
     pose_fit: f32,
+    /// Also put the geometric baseline's skeleton among the candidates, BIAS added to its pick
+    /// score (-1 to 1, lower: kept more often; without a value -0.1). It is kept where it fits
+    /// the mesh better than what the network's samples agree on, most often on posed meshes.
+    /// Off by default: better on generated shapes, not on the real test split (docs/RESULTS.md).
+    #[arg(long, value_name = "BIAS", num_args = 0..=1, require_equals = true,
+          default_missing_value = "-0.1", allow_negative_numbers = true)]
+    geometric_candidate: Option<f32>,
     /// Sampling temperature of the candidates after the first, greedy one (direct models such
     /// as the shipped one; above 0, at most 2): higher gives more varied candidates.
     #[arg(long, default_value_t = armo_nn::CANDIDATE_TEMPERATURE)]
@@ -177,6 +184,7 @@ impl LearnedArgs {
             consensus: self.consensus,
             refine: self.refine,
             pose_fit: self.pose_fit,
+            geometric_bias: self.geometric_candidate,
             temperature: self.temperature,
             steps: self.steps,
             guidance: self.guidance,
@@ -197,5 +205,29 @@ impl SkinningArgs {
             rigid_share: self.rigid_share,
             smooth: self.smooth.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Learned {
+        #[command(flatten)]
+        args: super::LearnedArgs,
+    }
+
+    /// `--geometric-candidate` alone means the library's bias, which clap's attribute repeats as
+    /// text; off without the flag.
+    #[test]
+    fn the_geometric_candidate_flag_alone_gives_the_default_bias() {
+        let bias = |argv: &[&str]| Learned::parse_from(argv).args.options().geometric_bias;
+        assert_eq!(bias(&["armo"]), None);
+        assert_eq!(
+            bias(&["armo", "--geometric-candidate"]),
+            Some(armo_skeleton::learned::DEFAULT_GEOMETRIC_BIAS)
+        );
+        assert_eq!(bias(&["armo", "--geometric-candidate=-0.3"]), Some(-0.3));
     }
 }

@@ -13,10 +13,11 @@ use rayon::prelude::*;
 /// points → a point encoder → autoregressive decoding under the token grammar, paper §4.2; the
 /// shipped model is the direct variant, and --model takes a latent-diffusion one too); 32
 /// skeletons (--candidates) are decoded and the one that fits the mesh best and agrees most with
-/// the others is kept, any joint of it standing in empty space (more than two voxels of a 64-voxel
-/// grid off the mesh) moved onto the mesh; --orientations also reads the mesh tilted and
-/// decodes the orientation that scores best. --method geometric uses the
-/// geometric baseline instead. The same input and --seed always give the same rig.
+/// the others is kept (with --geometric-candidate, the geometric baseline's skeleton where it
+/// fits better than what the samples agree on), any joint of it standing in empty space (more
+/// than two voxels of a 64-voxel grid off the mesh) moved onto the mesh; --orientations also
+/// reads the mesh tilted and decodes the orientation that scores best. --method geometric uses
+/// the geometric baseline alone. The same input and --seed always give the same rig.
 ///
 /// Examples:
 ///   armo rig dino.obj -o dino_rigged.glb
