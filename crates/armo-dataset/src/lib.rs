@@ -24,11 +24,13 @@ use std::path::Path;
 use std::sync::Arc;
 
 use armo_core::{Influence, LabelledModel, Mesh, Model, Rig, Skeleton, Skin, Vec3, top_k_of};
-use arrow::array::{
-    ArrayRef, AsArray, Float32Builder, Int32Builder, ListBuilder, RecordBatch, StringBuilder, UInt16Builder,
-    UInt32Builder,
+use arrow_array::builder::{
+    ArrayBuilder, Float32Builder, Int32Builder, ListBuilder, StringBuilder, UInt16Builder, UInt32Builder,
 };
-use arrow::datatypes::{DataType, Field, Float32Type, Int32Type, Schema, UInt16Type, UInt32Type};
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float32Type, Int32Type, UInt16Type, UInt32Type};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{ArrowError, DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::{Compression, ZstdLevel};
@@ -62,7 +64,7 @@ fn schema() -> Arc<Schema> {
     ]))
 }
 
-fn batch(records: &[LabelledModel]) -> Result<RecordBatch, arrow::error::ArrowError> {
+fn batch(records: &[LabelledModel]) -> Result<RecordBatch, ArrowError> {
     let mut id = StringBuilder::new();
     let mut category = StringBuilder::new();
     let mut source = StringBuilder::new();
@@ -130,7 +132,7 @@ trait ListAppend {
     fn close_row(&mut self);
 }
 
-impl<T: arrow::array::ArrayBuilder> ListAppend for ListBuilder<T> {
+impl<T: ArrayBuilder> ListAppend for ListBuilder<T> {
     fn close_row(&mut self) {
         self.append(true);
     }
