@@ -132,6 +132,8 @@ fn joint_count_bounds_hold_and_bad_options_are_refused() {
         SkeletonOptions { pose_fit: -1.0, ..SkeletonOptions::default() },
         SkeletonOptions { pose_fit: 90.0, ..SkeletonOptions::default() },
         SkeletonOptions { pose_fit: f32::NAN, ..SkeletonOptions::default() },
+        SkeletonOptions { geometric_bias: Some(2.0), ..SkeletonOptions::default() },
+        SkeletonOptions { geometric_bias: Some(f32::NAN), ..SkeletonOptions::default() },
     ] {
         assert!(skeleton_method("learned", &bad).is_err(), "{bad:?}");
     }

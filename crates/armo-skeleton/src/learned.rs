@@ -58,9 +58,10 @@ pub const DEFAULT_REFINE_RADIUS: f32 = 0.2;
 /// Added to the pick score of the geometric baseline's skeleton when it stands among the
 /// candidates (`armo rig --geometric-candidate`, [`Learned::geometric_bias`]; negative: kept
 /// more often). It is measured against the network's samples for the consensus term but does
-/// not vote in theirs, and it is kept as the baseline placed it (not refined): where the network
-/// misreads a shape, posed ones most, its samples disagree and the baseline's skeleton, which
-/// follows the mesh's own medial axis, can fit better. Chosen on the 256 generated tuning
+/// not vote in theirs; it is kept as the baseline placed it (not refined, then pose-fitted and
+/// pulled inside like any pick); with several orientations only the chosen view's pick has it.
+/// Where the network misreads a shape, posed ones most, its samples disagree, and the baseline's
+/// skeleton, which follows the mesh's own medial axis, can fit better. Chosen on the 256 generated tuning
 /// models at rest and in one pose (seed 0): without it, 0, -0.1 and -0.2 gave IoU 47.73, 48.13,
 /// 48.51 and 47.25, recall 57.73, 58.56, 59.65 and 60.09, CD-J2J 5.51, 5.47, 5.42 and 5.60; -0.1
 /// against none is clearly better in IoU, recall and every distance, most in the posed rows.
@@ -220,7 +221,7 @@ impl Learned {
             n => self.best_view(&local, n.min(MAX_ORIENTATIONS), &mut timing)?,
         };
         let (_, best) = self
-            .pick(&view, self.options.candidates, self.refine_radius, &mut timing)?
+            .pick(&view, self.options.candidates, self.refine_radius, self.geometric_bias, &mut timing)?
             .ok_or(RigError::Decode)?;
         let placing = Instant::now();
         let mut best = view.skeleton_back(best, &local);
@@ -250,8 +251,10 @@ impl Learned {
         for turn in view_turns().take(count) {
             let view = View::turned(local, turn);
             let bias = if view.is_turned() { VIEW_BIAS } else { 0.0 };
-            // Only the score is used, so the scouts' pick is not refined.
-            if let Some((score, _)) = self.pick(&view, scouts, 0.0, timing)?
+            // Only the score is used, so the scouts' pick is not refined; the views are
+            // compared on the network's readings alone (the baseline's skeleton would score
+            // alike in every view and outweigh them).
+            if let Some((score, _)) = self.pick(&view, scouts, 0.0, None, timing)?
                 && best.as_ref().is_none_or(|(b, _)| score + bias < *b)
             {
                 best = Some((score + bias, view));
@@ -260,15 +263,18 @@ impl Learned {
         Ok(best.map_or_else(|| View::upright(local), |(_, view)| view))
     }
 
-    /// The best of `count` skeletons decoded from `view` (in the view's space) and its pick
-    /// score: fit + joint cost + consensus × disagreement, its distances in the mesh's model
-    /// space (a turned view is scaled to its own box), so views compare; none when no candidate
-    /// is valid. The skeleton is [`refined`] within `refine_radius` (model space).
+    /// The best of `count` skeletons decoded from `view` (in the view's space), with the
+    /// geometric baseline's skeleton among them when `geometric` gives its bias, and its pick
+    /// score: fit + joint cost + consensus × disagreement (+ the bias), its distances in the
+    /// mesh's model space (a turned view is scaled to its own box), so views compare; none when
+    /// no decoded skeleton is valid. A decoded pick is [`refined`] within `refine_radius` (model
+    /// space), the baseline's kept as it is.
     fn pick(
         &self,
         view: &View,
         count: usize,
         refine_radius: f32,
+        geometric: Option<f32>,
         timing: &mut LearnedTiming,
     ) -> Result<Option<(f32, Skeleton)>, RigError> {
         let start = Instant::now();
@@ -285,7 +291,7 @@ impl Learned {
         let (tokens, network) = self.rigger.skeleton_tokens(&clouds.iter().collect::<Vec<_>>(), &options);
         timing.network += network;
         let picking = Instant::now();
-        let candidates: Vec<Skeleton> = tokens
+        let mut candidates: Vec<Skeleton> = tokens
             .iter()
             .filter_map(|t| detokenize(t, config.vocab(), config.quantizer(), Strictness::Repair).ok())
             .map(|d| {
@@ -299,11 +305,13 @@ impl Learned {
             .map(without_zero_length_bones)
             .collect();
         // The network's candidates vote on what they agree on; the baseline's, one more
-        // candidate after them, is measured against them but does not vote.
-        let mut candidates = candidates;
+        // candidate after them, is measured against them but does not vote (with a single
+        // decoded candidate nobody votes, and the consensus term is 0 for both). With no valid
+        // decode there is nothing to measure it against, and the rig fails as it would without.
         let voters = candidates.len();
         let mut bias = vec![0.0; voters];
-        if let Some(b) = self.geometric_bias
+        let mut geometric_time = Duration::ZERO;
+        if let Some(b) = geometric
             && voters > 0
         {
             let start = Instant::now();
@@ -311,7 +319,8 @@ impl Learned {
                 candidates.push(g);
                 bias.push(b);
             }
-            timing.geometric += start.elapsed();
+            geometric_time = start.elapsed();
+            timing.geometric += geometric_time;
         }
         let disagreement = disagreement(&candidates, voters, self.consensus);
         // Scored on all the clouds together: a denser reading of the surface, on which no
@@ -341,7 +350,7 @@ impl Learned {
             };
             (scores[i], kept)
         });
-        timing.pick += picking.elapsed();
+        timing.pick += picking.elapsed().saturating_sub(geometric_time);
         Ok(best)
     }
 
@@ -461,10 +470,11 @@ pub struct LearnedTiming {
     /// Surface sampling (of every view read).
     pub points: Duration,
     pub network: NetworkTiming,
-    /// The geometric baseline's skeleton, one more candidate (of every view read).
+    /// The geometric baseline's skeleton, one more candidate (`--geometric-candidate`).
     pub geometric: Duration,
-    /// Everything after the network: the candidates detokenised, scored and picked (of every view
-    /// read), and the pick put back in the mesh, its pose fitted and pulled inside it.
+    /// Everything after the network but the geometric candidate: the candidates detokenised,
+    /// scored and picked (of every view read), and the pick put back in the mesh, its pose
+    /// fitted and pulled inside it.
     pub pick: Duration,
 }
 
@@ -897,9 +907,13 @@ mod tests {
         assert_eq!(candidate.positions, own.positions, "within the bounds it is the baseline's skeleton");
         learned.options.decode.min_joints = own.len() + 1;
         assert!(learned.geometric_candidate(&mesh).is_none(), "too few joints");
+        // A lower --max-joints is the baseline's cap too.
         learned.options.decode.min_joints = 1;
-        learned.options.decode.max_joints = 2;
-        assert!(learned.geometric_candidate(&mesh).is_none_or(|s| s.len() <= 2));
+        learned.options.decode.max_joints = 4;
+        let capped = crate::Geometric { max_joints: 4, ..Default::default() }.skeleton(&mesh).unwrap();
+        assert!(capped.len() < own.len(), "the cap removes joints here ({} of {})", capped.len(), own.len());
+        let expected = (capped.len() <= 4).then_some(capped.positions);
+        assert_eq!(learned.geometric_candidate(&mesh).map(|s| s.positions), expected);
     }
 
     #[test]

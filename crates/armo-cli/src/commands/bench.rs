@@ -211,10 +211,11 @@ fn rig(
         }
     }
     println!(
-        "armo rig ({} rigger, {} candidate(s), {} orientation(s), {} point cloud(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
+        "armo rig ({} rigger, {} candidate(s){}, {} orientation(s), {} point cloud(s), {} DDIM steps, {} skinning) on {} triangles, {} vertices \
          → {joints} joints, {} threads, median of {} runs:",
         method.rigger().variant(),
         options.candidates,
+        if options.geometric_bias.is_some() { " + the geometric one" } else { "" },
         options.orientations,
         options.clouds,
         options.steps,

@@ -148,9 +148,10 @@ pub struct LearnedArgs {
     /// Also put the geometric baseline's skeleton among the candidates, BIAS added to its pick
     /// score (-1 to 1, lower: kept more often; without a value -0.1). It is kept where it fits
     /// the mesh better than what the network's samples agree on, most often on posed meshes.
-    /// Off by default: better on generated shapes, not on the real test split (docs/RESULTS.md).
-    #[arg(long, value_name = "BIAS", num_args = 0..=1, require_equals = true,
-          default_missing_value = "-0.1", allow_negative_numbers = true)]
+    /// Off by default: better on the generated tuning set, level on held-out generated shapes,
+    /// lower in IoU and precision on the real test split (docs/RESULTS.md). With --orientations
+    /// it joins only the chosen view's pick.
+    #[arg(long, value_name = "BIAS", num_args = 0..=1, require_equals = true, default_missing_value = "-0.1")]
     geometric_candidate: Option<f32>,
     /// Sampling temperature of the candidates after the first, greedy one (direct models such
     /// as the shipped one; above 0, at most 2): higher gives more varied candidates.
@@ -214,20 +215,21 @@ mod tests {
 
     #[derive(Parser)]
     struct Learned {
+        input: std::path::PathBuf,
         #[command(flatten)]
         args: super::LearnedArgs,
     }
 
     /// `--geometric-candidate` alone means the library's bias, which clap's attribute repeats as
-    /// text; off without the flag.
+    /// text, and leaves the next word to the input; off without the flag.
     #[test]
     fn the_geometric_candidate_flag_alone_gives_the_default_bias() {
-        let bias = |argv: &[&str]| Learned::parse_from(argv).args.options().geometric_bias;
-        assert_eq!(bias(&["armo"]), None);
-        assert_eq!(
-            bias(&["armo", "--geometric-candidate"]),
-            Some(armo_skeleton::learned::DEFAULT_GEOMETRIC_BIAS)
-        );
-        assert_eq!(bias(&["armo", "--geometric-candidate=-0.3"]), Some(-0.3));
+        let parse = |argv: &[&str]| Learned::parse_from(argv);
+        let bias = |argv: &[&str]| parse(argv).args.options().geometric_bias;
+        assert_eq!(bias(&["armo", "a.obj"]), None);
+        let alone = parse(&["armo", "--geometric-candidate", "a.obj"]);
+        assert_eq!(alone.args.options().geometric_bias, Some(armo_skeleton::learned::DEFAULT_GEOMETRIC_BIAS));
+        assert_eq!(alone.input, std::path::Path::new("a.obj"));
+        assert_eq!(bias(&["armo", "--geometric-candidate=-0.3", "a.obj"]), Some(-0.3));
     }
 }
