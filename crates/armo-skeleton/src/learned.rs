@@ -60,11 +60,12 @@ pub const DEFAULT_REFINE_RADIUS: f32 = 0.2;
 /// more often). It is measured against the network's samples for the consensus term but does
 /// not vote in theirs; it is kept as the baseline placed it (not refined, then pose-fitted and
 /// pulled inside like any pick); with several orientations only the chosen view's pick has it.
-/// Where the network misreads a shape, posed ones most, its samples disagree, and the baseline's
-/// skeleton, which follows the mesh's own medial axis, can fit better. Chosen on the 256 generated tuning
-/// models at rest and in one pose (seed 0): without it, 0, -0.1 and -0.2 gave IoU 47.73, 48.13,
-/// 48.51 and 47.25, recall 57.73, 58.56, 59.65 and 60.09, CD-J2J 5.51, 5.47, 5.42 and 5.60; -0.1
-/// against none is clearly better in IoU, recall and every distance, most in the posed rows.
+/// Where the network misreads a shape, posed ones most, its samples disagree, and the
+/// baseline's skeleton, which follows the mesh's own medial axis, can fit better. Chosen on the
+/// 256 generated tuning models at rest and in one pose (seed 0): without it, 0, -0.1 and -0.2
+/// gave IoU 47.73, 48.13, 48.51 and 47.25, recall 57.73, 58.56, 59.65 and 60.09, CD-J2J 5.51,
+/// 5.47, 5.42 and 5.60; -0.1 against none is clearly better in IoU, recall and every distance,
+/// most in the posed rows.
 /// It is not the default: on 512 held-out generated models at rest it is level, and on the
 /// real test split it lowers IoU and precision (not clearly) while raising posed recall
 /// (docs/RESULTS.md, session 33).
