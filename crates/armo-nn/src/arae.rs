@@ -20,7 +20,7 @@ use burn::tensor::{Bool, Device, Int, Tensor};
 use crate::batch::Batch;
 use crate::config::ArAeConfig;
 use crate::features::feature_width;
-use crate::nn::{Block, CrossBlock, KeysValues, draw_parameters};
+use crate::nn::{Block, CrossBlock, KeysValues, LayerCache, draw_parameters};
 
 #[derive(Module, Debug)]
 pub struct ArAe {
@@ -218,7 +218,11 @@ impl ArAe {
         let bos = Tensor::<2, Int>::full([b, 1], bos as i64, &device);
         let x = Tensor::cat(vec![self.prefix(latent), self.embed(bos, 0)], 1);
         cache.layers = (0..self.decoder.len()).map(|_| None).collect();
-        cache.shape = self.shape_contexts(shape);
+        // Split into heads, the shape's keys and values are strided views, which Flex's
+        // attention copies to contiguous memory on every call: every layer at every step. They
+        // are laid out contiguously once here instead (decoding has no gradient to keep).
+        cache.shape =
+            self.shape_contexts(shape).into_iter().map(|(k, v)| (contiguous(k), contiguous(v))).collect();
         cache.next_position = 1;
         self.step(x, cache)
     }
@@ -253,10 +257,16 @@ impl ArAe {
     }
 }
 
+/// `t` with its elements in contiguous row-major memory (a copy, outside any autodiff graph).
+fn contiguous(t: Tensor<4>) -> Tensor<4> {
+    let device = t.device();
+    Tensor::from_data(t.into_data(), &device)
+}
+
 /// Keys and values of every decoder layer for the positions decoded so far.
 #[derive(Default)]
 pub struct DecoderCache {
-    layers: Vec<Option<(Tensor<4>, Tensor<4>)>>,
+    layers: Vec<Option<LayerCache>>,
     /// Each shape read's keys and values of the shape the decoder reads; empty without one.
     shape: Vec<KeysValues>,
     /// The position index of the next token fed (BOS is 0).
@@ -271,9 +281,7 @@ impl DecoderCache {
     /// Row r of the cache becomes old row `rows[r]` (beam search keeps the best extensions).
     pub fn reorder(&mut self, rows: Tensor<1, Int>) {
         for layer in &mut self.layers {
-            if let Some((k, v)) = layer.take() {
-                *layer = Some((k.select(0, rows.clone()), v.select(0, rows.clone())));
-            }
+            *layer = layer.take().map(|cache| cache.select(rows.clone()));
         }
         for (k, v) in &mut self.shape {
             *k = k.clone().select(0, rows.clone());

@@ -6,7 +6,7 @@ use burn::module::{Module, ModuleVisitor, Param};
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::module::attention;
 use burn::tensor::ops::AttentionModuleOptions;
-use burn::tensor::{Bool, Device, Tensor};
+use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
 /// Keys and values of one attention, split into heads: `[B, H, T, D/H]` each.
 pub type KeysValues = (Tensor<4>, Tensor<4>);
@@ -70,26 +70,93 @@ impl Attention {
     }
 
     /// Self-attention of new positions `x` `[B, T, D]` to everything cached so far plus
-    /// themselves; appends their keys and values to `cache`. With one new position, no mask is
-    /// needed; several new positions attend causally among themselves.
-    pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<(Tensor<4>, Tensor<4>)>) -> Tensor<3> {
+    /// themselves; appends their keys and values to `cache`. The first call (the prefix) may
+    /// bring several positions, which attend causally among themselves; each later call brings
+    /// one, which sees the filled part of the cache ([`LayerCache`]).
+    pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<LayerCache>) -> Tensor<3> {
         let q = self.split_heads(self.query.forward(x.clone()));
         let k_new = self.split_heads(self.key.forward(x.clone()));
         let v_new = self.split_heads(self.value.forward(x));
-        let (k, v) = match cache.take() {
-            Some((k, v)) => (Tensor::cat(vec![k, k_new], 2), Tensor::cat(vec![v, v_new], 2)),
-            None => (k_new, v_new),
-        };
         let [_, _, new, _] = q.dims();
-        let [_, _, total, _] = k.dims();
-        // Causal alignment for several new positions: position i (of `new`) may see keys
-        // `..= total-new+i`. Only the first call (the prefix) has new > 1, and then total == new.
-        let causal = new > 1;
-        assert!(new == 1 || total == new, "a cached call adds one position or starts the cache");
-        let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: causal };
-        let out = attention(q, k.clone(), v.clone(), None, None, options);
-        *cache = Some((k, v));
+        let out = match cache.take() {
+            None => {
+                // The first call (the prefix): its positions attend causally among themselves.
+                let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: new > 1 };
+                let out = attention(q, k_new.clone(), v_new.clone(), None, None, options);
+                *cache = Some(LayerCache::new(k_new, v_new));
+                out
+            }
+            Some(layer) => {
+                assert!(new == 1, "a cached call adds one position or starts the cache");
+                let layer = layer.push(k_new, v_new);
+                let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: false };
+                let (k, v) = (layer.keys.clone(), layer.values.clone());
+                let out = attention(q, k, v, Some(layer.unfilled()), None, options);
+                *cache = Some(layer);
+                out
+            }
+        };
         self.output.forward(self.merge_heads(out))
+    }
+}
+
+/// Positions a [`LayerCache`] holds room for beyond the prefix at first; it doubles when full.
+const CACHE_ROOM: usize = 128;
+
+/// One self-attention's keys and values `[B, H, capacity, D/H]` for the positions decoded so
+/// far, the first `len` positions filled. A new position is written in place (the buffers are
+/// not shared) and attention reads the whole buffer with the rest masked: appending by
+/// concatenation copied the whole cache at every step, a sixth of `armo rig`'s time.
+#[derive(Clone, Debug)]
+pub struct LayerCache {
+    keys: Tensor<4>,
+    values: Tensor<4>,
+    len: usize,
+}
+
+impl LayerCache {
+    fn new(keys: Tensor<4>, values: Tensor<4>) -> Self {
+        let [b, h, len, dh] = keys.dims();
+        let device = keys.device();
+        let room = |t: Tensor<4>| {
+            Tensor::zeros([b, h, len + CACHE_ROOM, dh], &device).slice_assign([0..b, 0..h, 0..len, 0..dh], t)
+        };
+        Self { keys: room(keys), values: room(values), len }
+    }
+
+    fn capacity(&self) -> usize {
+        self.keys.dims()[2]
+    }
+
+    /// The cache with one more position. It is taken by value: a buffer written while another
+    /// handle to it lives would be copied first.
+    fn push(self, key: Tensor<4>, value: Tensor<4>) -> Self {
+        let Self { mut keys, mut values, len } = self;
+        let [b, h, capacity, dh] = keys.dims();
+        if len == capacity {
+            let device = keys.device();
+            let grow = |t: Tensor<4>| Tensor::cat(vec![t, Tensor::zeros([b, h, capacity, dh], &device)], 2);
+            keys = grow(keys);
+            values = grow(values);
+        }
+        let at = [0..b, 0..h, len..len + 1, 0..dh];
+        Self {
+            keys: keys.slice_assign(at.clone(), key),
+            values: values.slice_assign(at, value),
+            len: len + 1,
+        }
+    }
+
+    /// `[1, 1, 1, capacity]`, true for the positions not filled yet.
+    fn unfilled(&self) -> Tensor<4, Bool> {
+        let capacity = self.capacity();
+        let hidden: Vec<bool> = (0..capacity).map(|i| i >= self.len).collect();
+        Tensor::from_data(TensorData::new(hidden, [1, 1, 1, capacity]), &self.keys.device())
+    }
+
+    /// Row r becomes old row `rows[r]`.
+    pub fn select(self, rows: Tensor<1, Int>) -> Self {
+        Self { keys: self.keys.select(0, rows.clone()), values: self.values.select(0, rows), len: self.len }
     }
 }
 
@@ -154,7 +221,7 @@ impl Block {
         self
     }
 
-    pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<(Tensor<4>, Tensor<4>)>) -> Tensor<3> {
+    pub fn forward_cached(&self, x: Tensor<3>, cache: &mut Option<LayerCache>) -> Tensor<3> {
         let h = self.norm_attention.forward(x.clone());
         let x = x + self.attention.forward_cached(h, cache);
         x.clone() + self.mlp.forward(self.norm_mlp.forward(x))
@@ -217,4 +284,33 @@ pub fn draw_parameters<M: Module>(module: &M) {
         }
     }
     module.visit(&mut Draw);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::tensor::Distribution;
+
+    /// Past the cache's first room (so it grows), each cached step's output is the full causal
+    /// pass's at that position.
+    #[test]
+    fn cached_attention_matches_the_causal_pass_as_the_cache_grows() {
+        let device = Device::flex();
+        device.seed(5);
+        let attention = Attention::new(16, 2, &device);
+        let steps = CACHE_ROOM + 20;
+        let x = Tensor::<3>::random([2, 3 + steps, 16], Distribution::Normal(0.0, 1.0), &device);
+        let full: Vec<f32> =
+            attention.forward(x.clone(), x.clone(), None, true).into_data().try_to_vec().unwrap();
+        let mut cache = None;
+        let mut cached = vec![attention.forward_cached(x.clone().slice([0..2, 0..3, 0..16]), &mut cache)];
+        for t in 3..3 + steps {
+            cached.push(attention.forward_cached(x.clone().slice([0..2, t..t + 1, 0..16]), &mut cache));
+        }
+        assert!(cache.as_ref().is_some_and(|c| c.capacity() > 3 + CACHE_ROOM), "the cache grew");
+        let got: Vec<f32> = Tensor::cat(cached, 1).into_data().try_to_vec().unwrap();
+        let worst = full.iter().zip(&got).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+        assert_eq!(full.len(), got.len());
+        assert!(worst < 1e-5, "cached attention differs by {worst}");
+    }
 }
