@@ -78,10 +78,11 @@ impl Attention {
         let k_new = self.split_heads(self.key.forward(x.clone()));
         let v_new = self.split_heads(self.value.forward(x));
         let [_, _, new, _] = q.dims();
+        // Only the first call (the prefix) brings several positions, which attend causally
+        // among themselves.
+        let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: new > 1 };
         let out = match cache.take() {
             None => {
-                // The first call (the prefix): its positions attend causally among themselves.
-                let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: new > 1 };
                 let out = attention(q, k_new.clone(), v_new.clone(), None, None, options);
                 *cache = Some(LayerCache::new(k_new, v_new));
                 out
@@ -89,7 +90,6 @@ impl Attention {
             Some(layer) => {
                 assert!(new == 1, "a cached call adds one position or starts the cache");
                 let layer = layer.push(k_new, v_new);
-                let options = AttentionModuleOptions { scale: None, softcap: None, is_causal: false };
                 let (k, v) = (layer.keys.clone(), layer.values.clone());
                 let out = attention(q, k, v, Some(layer.unfilled()), None, options);
                 *cache = Some(layer);
